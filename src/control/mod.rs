@@ -1,0 +1,197 @@
+//! Controllers: one [`Controller`] contract, five controllers (`pd`, `se3`, `imp`, `srf`, `vrf`)
+//! and the attitude PD they share.
+//!
+//! | name  | law | file |
+//! |-------|-----|------|
+//! | `pd`  | hierarchical PD, eqs. (3.6)–(3.9) | [`pd`] |
+//! | `se3` | geometric control on SE(3), eqs. (3.10)–(3.11) (Lee, Leok, McClamroch 2010) | [`se3`] |
+//! | `imp` | impedance control, eq. (5.9) with f_r = 0 | [`impedance`] |
+//! | `srf` | impedance + standard repulsive force, eqs. (5.3)–(5.4) | [`impedance`] |
+//! | `vrf` | impedance + velocity-scaled repulsive force, eqs. (5.6)–(5.7), (6.1) | [`impedance`] |
+//!
+//! Default gains give every controller the same translational error dynamics far from
+//! obstacles (natural frequency 2.5 rad/s, damping ratio 1) and the same attitude loop, as the
+//! thesis requires for a fair comparison (§6.1).
+
+pub mod attitude;
+pub mod config;
+pub mod impedance;
+pub mod pd;
+pub mod se3;
+
+pub use config::{ControlConfig, Coupling};
+
+use crate::math::Vec3;
+use crate::planning::RefPoint;
+use crate::vehicle::{State, VehicleParams};
+use crate::world::SensedObstacle;
+use std::fmt;
+use std::str::FromStr;
+
+/// Everything a controller may read at one control instant.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlInput<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// Measured state (exact, as in the thesis §6.1).
+    pub state: &'a State,
+    /// Reference position, velocity, acceleration and yaw.
+    pub reference: &'a RefPoint,
+    /// Obstacles sensed within the sensing range, from the vehicle centre.
+    pub obstacles: &'a [SensedObstacle],
+    /// Known real external force f_e (N, world), as the thesis assumes (§3.2).
+    pub external_force: Vec3,
+}
+
+/// What a controller commands, with the internal quantities that are logged.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Command {
+    /// Collective thrust T (N).
+    pub thrust: f64,
+    /// Body torques `[τφ, τθ, τψ]` (N·m).
+    pub torque: Vec3,
+    /// Virtual repulsive force f_r (N, world); zero for controllers without repulsion.
+    pub repulsive_force: Vec3,
+    /// Desired force f_d (N, world) handed to the attitude layer.
+    pub desired_force: Vec3,
+}
+
+/// Why a controller refused to produce a command.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    /// An input (state, reference or sensed obstacle) had a NaN or infinite component.
+    #[error("non-finite controller input: {0}")]
+    NonFiniteInput(&'static str),
+    /// The computed command was not finite.
+    #[error("non-finite command")]
+    NonFiniteCommand,
+}
+
+/// The contract every controller honours.
+pub trait Controller: Send {
+    /// The controller's name (`pd`, `se3`, `imp`, `srf`, `vrf`).
+    fn name(&self) -> &'static str;
+    /// Computes the command for one control instant. Fails (instead of commanding) when an
+    /// input is not finite.
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControlError>;
+}
+
+/// The controllers quadnav offers, selectable by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ControllerKind {
+    /// Hierarchical PD.
+    Pd,
+    /// Geometric SE(3) controller.
+    Se3,
+    /// Impedance control without repulsion.
+    Imp,
+    /// Impedance + standard repulsive force.
+    Srf,
+    /// Impedance + velocity-scaled repulsive force.
+    Vrf,
+}
+
+impl ControllerKind {
+    /// All controllers, in a fixed order.
+    pub const ALL: [ControllerKind; 5] = [
+        ControllerKind::Pd,
+        ControllerKind::Se3,
+        ControllerKind::Imp,
+        ControllerKind::Srf,
+        ControllerKind::Vrf,
+    ];
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Pd => "pd",
+            ControllerKind::Se3 => "se3",
+            ControllerKind::Imp => "imp",
+            ControllerKind::Srf => "srf",
+            ControllerKind::Vrf => "vrf",
+        }
+    }
+
+    /// True for the impedance family (which uses the known external force).
+    pub fn is_impedance(self) -> bool {
+        matches!(
+            self,
+            ControllerKind::Imp | ControllerKind::Srf | ControllerKind::Vrf
+        )
+    }
+
+    /// Builds the controller with the given configuration for a vehicle.
+    pub fn build(self, cfg: &ControlConfig, vehicle: &VehicleParams) -> Box<dyn Controller> {
+        use crate::repulsion::RepulsionKind;
+        match self {
+            ControllerKind::Pd => Box::new(pd::Pd::new(cfg, vehicle)),
+            ControllerKind::Se3 => Box::new(se3::Se3::new(cfg, vehicle)),
+            ControllerKind::Imp => Box::new(impedance::Impedance::new("imp", None, cfg, vehicle)),
+            ControllerKind::Srf => Box::new(impedance::Impedance::new(
+                "srf",
+                Some(RepulsionKind::Standard),
+                cfg,
+                vehicle,
+            )),
+            ControllerKind::Vrf => Box::new(impedance::Impedance::new(
+                "vrf",
+                Some(RepulsionKind::VelocityScaled),
+                cfg,
+                vehicle,
+            )),
+        }
+    }
+}
+
+impl fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A controller name that is not one of `pd, se3, imp, srf, vrf`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown controller `{0}` (allowed: pd, se3, imp, srf, vrf)")]
+pub struct UnknownController(pub String);
+
+impl FromStr for ControllerKind {
+    type Err = UnknownController;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s.trim())
+            .ok_or_else(|| UnknownController(s.to_string()))
+    }
+}
+
+/// Checks the inputs every controller relies on.
+pub(crate) fn check_input(input: &ControlInput<'_>) -> Result<(), ControlError> {
+    use crate::math::finite;
+    if !input.state.is_finite() {
+        return Err(ControlError::NonFiniteInput("state"));
+    }
+    let r = input.reference;
+    if !(finite(r.position) && finite(r.velocity) && finite(r.acceleration) && r.yaw.is_finite()) {
+        return Err(ControlError::NonFiniteInput("reference"));
+    }
+    if !finite(input.external_force) {
+        return Err(ControlError::NonFiniteInput("external force"));
+    }
+    if input
+        .obstacles
+        .iter()
+        .any(|o| !(o.distance.is_finite() && finite(o.gradient) && finite(o.velocity)))
+    {
+        return Err(ControlError::NonFiniteInput("sensed obstacle"));
+    }
+    Ok(())
+}
+
+pub(crate) fn check_command(c: Command) -> Result<Command, ControlError> {
+    use crate::math::finite;
+    if c.thrust.is_finite() && finite(c.torque) && finite(c.repulsive_force) {
+        Ok(c)
+    } else {
+        Err(ControlError::NonFiniteCommand)
+    }
+}

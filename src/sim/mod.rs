@@ -1,0 +1,274 @@
+//! The closed loop: rigid-body physics at a fixed RK4 step, the controller at its own rate
+//! with zero-order hold, sensing, disturbances, the ground, contact and divergence detection,
+//! the per-step log and the per-run summary (thesis §6.1).
+
+pub mod summary;
+
+pub use summary::{Outcome, Summary};
+
+use crate::control::{ControlInput, Controller};
+use crate::math::{Vec3, E3};
+use crate::planning::Reference;
+use crate::safety::cbf;
+use crate::vehicle::{rk4_step, Input, Mixer, MixerConfig, State, VehicleParams};
+use crate::world::{SensedObstacle, World};
+
+/// A force (N, world frame) acting on the vehicle over a time window: the real f_e of eq. (3.1),
+/// known to the impedance controllers as in the thesis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Disturbance {
+    /// Start of the window (s).
+    pub start: f64,
+    /// End of the window (s).
+    pub end: f64,
+    /// Force while active (N, world).
+    pub force: Vec3,
+}
+
+/// Total external force f_e (N) of the disturbances active at time `t` (s).
+pub fn external_force(disturbances: &[Disturbance], t: f64) -> Vec3 {
+    disturbances
+        .iter()
+        .filter(|d| t >= d.start && t < d.end)
+        .map(|d| d.force)
+        .sum()
+}
+
+/// Simulation settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig {
+    /// Physics (RK4) rate (Hz). Default 1000.
+    pub physics_rate_hz: f64,
+    /// Controller rate (Hz); must divide the physics rate. Default 200.
+    pub control_rate_hz: f64,
+    /// Time flown after the reference ends (s). Default 5.
+    pub settle_time_s: f64,
+    /// Obstacles whose surface is within this distance (m) of the vehicle centre are sensed.
+    pub sensing_range_m: f64,
+    /// The flight reaches the goal when it ends within this distance (m) of it. Default 0.3.
+    pub goal_tolerance_m: f64,
+    /// A tracking error above this (m) is a divergence. Default 10.
+    pub divergence_distance_m: f64,
+    /// A speed above this (m/s) is a divergence. Default 30.
+    pub max_speed_mps: f64,
+    /// The '+' rotor mixer with per-rotor limits (eq. 3.4); `None` applies u directly.
+    pub mixer: Option<MixerConfig>,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            physics_rate_hz: 1000.0,
+            control_rate_hz: 200.0,
+            settle_time_s: 5.0,
+            sensing_range_m: 3.0,
+            goal_tolerance_m: 0.3,
+            divergence_distance_m: 10.0,
+            max_speed_mps: 30.0,
+            mixer: None,
+        }
+    }
+}
+
+impl SimConfig {
+    /// Physics steps per control step.
+    pub fn substeps(&self) -> usize {
+        (self.physics_rate_hz / self.control_rate_hz)
+            .round()
+            .max(1.0) as usize
+    }
+}
+
+/// Everything one flight needs besides the controller.
+#[derive(Clone, Copy, Debug)]
+pub struct Mission<'a> {
+    /// The obstacles (moving ones already anchored to the reference).
+    pub world: &'a World,
+    /// The reference trajectory.
+    pub reference: &'a Reference,
+    /// Vehicle parameters.
+    pub vehicle: &'a VehicleParams,
+    /// Disturbance forces.
+    pub disturbances: &'a [Disturbance],
+    /// D_s of eq. (5.14): minimum distance (m) between the reference path and the known obstacles.
+    pub d_s: f64,
+    /// Simulation settings.
+    pub sim: &'a SimConfig,
+    /// Seed that produced the reference (recorded with the result).
+    pub seed: u64,
+}
+
+/// One logged instant (at the controller rate).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct LogRow {
+    /// Time (s).
+    pub t: f64,
+    /// Reference position r_r (m).
+    pub reference: Vec3,
+    /// Position r (m).
+    pub position: Vec3,
+    /// Velocity ṙ (m/s).
+    pub velocity: Vec3,
+    /// Roll, pitch, yaw (rad).
+    pub rpy: Vec3,
+    /// Body angular velocity ω (rad/s).
+    pub omega: Vec3,
+    /// Applied thrust T (N).
+    pub thrust: f64,
+    /// Applied body torques (N·m).
+    pub torque: Vec3,
+    /// Virtual repulsive force f_r (N).
+    pub repulsive_force: Vec3,
+    /// Real external force f_e (N).
+    pub external_force: Vec3,
+    /// η_min (m): body box to the nearest obstacle; ≤ 0 is a contact.
+    pub eta_min: f64,
+    /// Height of the body's lowest point above the ground (m).
+    pub ground_clearance: f64,
+    /// Tracking error ‖r_r − r‖ (m).
+    pub tracking_error: f64,
+    /// CBF h(z) of eq. (5.14) (m²).
+    pub cbf_h: f64,
+}
+
+/// A flown run: the log and its summary.
+#[derive(Clone, Debug)]
+pub struct Flight {
+    /// One row per control step.
+    pub log: Vec<LogRow>,
+    /// Figures of the whole run.
+    pub summary: Summary,
+}
+
+/// Height (m) of the lowest point of the body box above z = 0.
+fn ground_clearance(s: &State, half: Vec3) -> f64 {
+    // Support of the box along −e3: Σ |R₃ⱼ| hⱼ.
+    let r = s.rotation();
+    let reach = r.x_axis.z.abs() * half.x + r.y_axis.z.abs() * half.y + r.z_axis.z.abs() * half.z;
+    s.position.z - reach
+}
+
+/// Flies `controller` on `mission` from rest at the reference start, for the reference
+/// duration plus the settle time. Deterministic: the same mission gives the same flight.
+pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Flight {
+    let sim = mission.sim;
+    let vehicle = mission.vehicle;
+    let reference = mission.reference;
+    let half = vehicle.body_half();
+    let n_sub = sim.substeps();
+    let dt_c = 1.0 / sim.control_rate_hz;
+    let dt_p = dt_c / n_sub as f64;
+    let t_end = reference.duration() + sim.settle_time_s;
+    let n_ctrl = (t_end / dt_c).round() as usize;
+    let mixer = sim.mixer.map(|config| Mixer { config });
+
+    let start_ref = reference.sample(0.0);
+    let mut state = State::at_rest(reference.start(), start_ref.yaw);
+    let mut log = Vec::with_capacity(n_ctrl + 1);
+    let mut sensed: Vec<SensedObstacle> = Vec::with_capacity(mission.world.obstacles.len());
+    let mut acc = summary::Accumulator::new(mission, controller.name());
+    let mut airborne = false;
+
+    for k in 0..=n_ctrl {
+        let t = k as f64 * dt_c;
+        let r = reference.sample(t);
+        let f_e = external_force(mission.disturbances, t);
+        mission
+            .world
+            .sense(state.position, t, sim.sensing_range_m, &mut sensed);
+        let body = mission
+            .world
+            .body_distance(state.position, state.attitude, half, t);
+        let clearance = ground_clearance(&state, half);
+        if clearance > 0.02 {
+            airborne = true;
+        }
+        let input = ControlInput {
+            t,
+            state: &state,
+            reference: &r,
+            obstacles: &sensed,
+            external_force: f_e,
+        };
+        let cmd = match controller.update(&input) {
+            Ok(c) => c,
+            Err(e) => {
+                acc.diverge(t, format!("controller failed: {e}"));
+                break;
+            }
+        };
+        let mut u = Input {
+            thrust: cmd.thrust.clamp(0.0, vehicle.max_thrust),
+            torque: cmd.torque,
+        };
+        if let Some(m) = &mixer {
+            u = m.saturate(&u);
+        }
+        let err = (r.position - state.position).length();
+        let row = LogRow {
+            t,
+            reference: r.position,
+            position: state.position,
+            velocity: state.velocity,
+            rpy: state.rpy(),
+            omega: state.omega,
+            thrust: u.thrust,
+            torque: u.torque,
+            repulsive_force: cmd.repulsive_force,
+            external_force: f_e,
+            eta_min: body.distance,
+            ground_clearance: clearance,
+            tracking_error: err,
+            cbf_h: cbf(mission.d_s, r.position, state.position),
+        };
+        acc.record(&row, body.obstacle, airborne, dt_c);
+        log.push(row);
+        if k == n_ctrl {
+            break;
+        }
+        // Divergence checks, then the physics substeps with u held.
+        if let Some(reason) = divergence(&state, err, sim) {
+            acc.diverge(t, reason);
+            break;
+        }
+        for j in 0..n_sub {
+            let tp = t + j as f64 * dt_p;
+            let f = external_force(mission.disturbances, tp);
+            state = rk4_step(vehicle, &state, &u, f, Vec3::ZERO, dt_p);
+            // The ground z = 0 is a floor: the body cannot sink into it.
+            let c = ground_clearance(&state, half);
+            if c < 0.0 {
+                state.position.z -= c;
+                if state.velocity.z < 0.0 {
+                    state.velocity.z = 0.0;
+                }
+            }
+        }
+        acc.add_steps(n_sub);
+    }
+    let summary = acc.finish(&state, reference.goal());
+    Flight { log, summary }
+}
+
+fn divergence(s: &State, err: f64, sim: &SimConfig) -> Option<String> {
+    if !s.is_finite() {
+        return Some("state is not finite".into());
+    }
+    if err > sim.divergence_distance_m {
+        return Some(format!(
+            "tracking error {err:.2} m above {:.2} m",
+            sim.divergence_distance_m
+        ));
+    }
+    let speed = s.velocity.length();
+    if speed > sim.max_speed_mps {
+        return Some(format!(
+            "speed {speed:.1} m/s above {:.1} m/s",
+            sim.max_speed_mps
+        ));
+    }
+    if (s.attitude * E3).z < 0.0 {
+        return Some("vehicle turned upside down".into());
+    }
+    None
+}

@@ -1,0 +1,219 @@
+//! Per-run summary figures. Every figure is defined in the README ("Summary figures").
+
+use super::{LogRow, Mission};
+use crate::math::Vec3;
+use crate::vehicle::State;
+use serde::Serialize;
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Flew the whole time, no contact with an obstacle or the ground, ended at the goal.
+    Completed,
+    /// Flew the whole time and ended at the goal, but touched an obstacle or the ground.
+    CompletedWithContacts,
+    /// Flew the whole time but did not end within the goal tolerance.
+    GoalNotReached,
+    /// Stopped early: non-finite state, runaway tracking error or speed, or flipped over.
+    Diverged,
+}
+
+impl Outcome {
+    /// The snake_case name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::CompletedWithContacts => "completed_with_contacts",
+            Outcome::GoalNotReached => "goal_not_reached",
+            Outcome::Diverged => "diverged",
+        }
+    }
+}
+
+/// The figures of one run (the objects of `summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Controller name.
+    pub controller: String,
+    /// How the run ended.
+    pub outcome: Outcome,
+    /// Distinct contact episodes with obstacles (η_min ≤ 0 entered from η_min > 0).
+    pub contacts: usize,
+    /// Total time in contact with obstacles (s).
+    pub contact_time_s: f64,
+    /// Names of the obstacles touched, in order of first contact.
+    pub contact_obstacles: Vec<String>,
+    /// Distinct episodes of touching the ground after take-off.
+    pub ground_contacts: usize,
+    /// Total time touching the ground after take-off (s).
+    pub ground_contact_time_s: f64,
+    /// Smallest η_min over the run (m); negative is a penetration depth.
+    pub min_eta_min_m: f64,
+    /// RMS of the tracking error ‖r_r − r‖ over the run (m).
+    pub rms_tracking_error_m: f64,
+    /// Largest tracking error (m).
+    pub max_tracking_error_m: f64,
+    /// Largest ‖f_r‖ (N).
+    pub peak_repulsive_force_n: f64,
+    /// Largest applied thrust T (N).
+    pub peak_thrust_n: f64,
+    /// ∫ (T − m g)² dt over the run (N²·s): thrust effort beyond hovering.
+    pub control_effort: f64,
+    /// ∫ ‖τ‖² dt over the run (N²·m²·s).
+    pub torque_effort: f64,
+    /// Whether the run ended within the goal tolerance of the goal (and did not diverge).
+    pub reached_goal: bool,
+    /// First time (s) the vehicle came within the goal tolerance of the goal, if it did.
+    pub time_to_goal_s: Option<f64>,
+    /// Distance from the goal at the end (m).
+    pub final_goal_distance_m: f64,
+    /// D_s of eq. (5.14) (m).
+    pub d_s_m: f64,
+    /// Smallest CBF value h(z) (m²).
+    pub min_cbf_h: f64,
+    /// Time spent outside the safe tube, h(z) < 0 (s).
+    pub time_outside_tube_s: f64,
+    /// Time flown (s).
+    pub flight_time_s: f64,
+    /// Physics steps simulated.
+    pub physics_steps: usize,
+    /// Whether the run diverged.
+    pub diverged: bool,
+    /// Why it diverged, if it did.
+    pub divergence_reason: Option<String>,
+    /// Seed of the planner that produced the reference.
+    pub seed: u64,
+}
+
+pub(super) struct Accumulator {
+    s: Summary,
+    names: Vec<String>,
+    mass_g: f64,
+    goal_tol: f64,
+    goal: Vec3,
+    in_contact: bool,
+    on_ground: bool,
+    sq_err: f64,
+    samples: usize,
+    last_t: f64,
+}
+
+impl Accumulator {
+    pub(super) fn new(m: &Mission<'_>, controller: &str) -> Self {
+        Accumulator {
+            s: Summary {
+                scene: String::new(),
+                controller: controller.to_string(),
+                outcome: Outcome::Completed,
+                contacts: 0,
+                contact_time_s: 0.0,
+                contact_obstacles: Vec::new(),
+                ground_contacts: 0,
+                ground_contact_time_s: 0.0,
+                min_eta_min_m: f64::INFINITY,
+                rms_tracking_error_m: 0.0,
+                max_tracking_error_m: 0.0,
+                peak_repulsive_force_n: 0.0,
+                peak_thrust_n: 0.0,
+                control_effort: 0.0,
+                torque_effort: 0.0,
+                reached_goal: false,
+                time_to_goal_s: None,
+                final_goal_distance_m: f64::INFINITY,
+                d_s_m: m.d_s,
+                min_cbf_h: f64::INFINITY,
+                time_outside_tube_s: 0.0,
+                flight_time_s: 0.0,
+                physics_steps: 0,
+                diverged: false,
+                divergence_reason: None,
+                seed: m.seed,
+            },
+            names: m.world.obstacles.iter().map(|o| o.name.clone()).collect(),
+            mass_g: m.vehicle.hover_thrust(),
+            goal_tol: m.sim.goal_tolerance_m,
+            goal: m.reference.goal(),
+            in_contact: false,
+            on_ground: false,
+            sq_err: 0.0,
+            samples: 0,
+            last_t: 0.0,
+        }
+    }
+
+    pub(super) fn record(&mut self, row: &LogRow, nearest: Option<usize>, airborne: bool, dt: f64) {
+        let s = &mut self.s;
+        let contact = row.eta_min <= 0.0;
+        if contact {
+            if !self.in_contact {
+                s.contacts += 1;
+            }
+            s.contact_time_s += dt;
+            if let Some(i) = nearest {
+                let name = &self.names[i];
+                if !s.contact_obstacles.contains(name) {
+                    s.contact_obstacles.push(name.clone());
+                }
+            }
+        }
+        self.in_contact = contact;
+        let ground = airborne && row.ground_clearance <= 1e-9;
+        if ground {
+            if !self.on_ground {
+                s.ground_contacts += 1;
+            }
+            s.ground_contact_time_s += dt;
+        }
+        self.on_ground = ground;
+        s.min_eta_min_m = s.min_eta_min_m.min(row.eta_min);
+        self.sq_err += row.tracking_error * row.tracking_error;
+        self.samples += 1;
+        s.max_tracking_error_m = s.max_tracking_error_m.max(row.tracking_error);
+        s.peak_repulsive_force_n = s.peak_repulsive_force_n.max(row.repulsive_force.length());
+        s.peak_thrust_n = s.peak_thrust_n.max(row.thrust);
+        let dthrust = row.thrust - self.mass_g;
+        s.control_effort += dthrust * dthrust * dt;
+        s.torque_effort += row.torque.length_squared() * dt;
+        s.min_cbf_h = s.min_cbf_h.min(row.cbf_h);
+        if row.cbf_h < 0.0 {
+            s.time_outside_tube_s += dt;
+        }
+        if s.time_to_goal_s.is_none() && (row.position - self.goal).length() <= self.goal_tol {
+            s.time_to_goal_s = Some(row.t);
+        }
+        self.last_t = row.t;
+    }
+
+    pub(super) fn add_steps(&mut self, n: usize) {
+        self.s.physics_steps += n;
+    }
+
+    pub(super) fn diverge(&mut self, _t: f64, reason: String) {
+        self.s.diverged = true;
+        self.s.divergence_reason = Some(reason);
+    }
+
+    pub(super) fn finish(mut self, state: &State, goal: Vec3) -> Summary {
+        let s = &mut self.s;
+        s.rms_tracking_error_m = (self.sq_err / self.samples.max(1) as f64).sqrt();
+        s.final_goal_distance_m = (state.position - goal).length();
+        s.flight_time_s = self.last_t;
+        s.reached_goal = !s.diverged && s.final_goal_distance_m <= self.goal_tol;
+        if !s.min_eta_min_m.is_finite() {
+            s.min_eta_min_m = f64::MAX;
+        }
+        s.outcome = if s.diverged {
+            Outcome::Diverged
+        } else if !s.reached_goal {
+            Outcome::GoalNotReached
+        } else if s.contacts > 0 || s.ground_contacts > 0 {
+            Outcome::CompletedWithContacts
+        } else {
+            Outcome::Completed
+        };
+        self.s
+    }
+}

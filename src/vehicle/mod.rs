@@ -1,0 +1,174 @@
+//! The quadrotor: physical parameters, rigid-body state, dynamics (thesis eq. 3.1) and the
+//! fixed-step RK4 integrator; optionally the '+' rotor mixer of eq. (3.4).
+
+pub mod mixer;
+
+pub use mixer::{Mixer, MixerConfig};
+
+use crate::math::{Mat3, Quat, Vec3, E3, GRAVITY};
+
+/// Physical parameters of the vehicle. Defaults are thesis Table 6.1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleParams {
+    /// Mass m (kg). Table 6.1: 0.5 kg.
+    pub mass: f64,
+    /// Principal moments of inertia `[Ixx, Iyy, Izz]` (kg·m²). Table 6.1: 1.8e-3, 1.8e-3, 3.3e-3.
+    pub inertia: Vec3,
+    /// Body box size `[x, y, z]` (m), used for η_min and contacts. Table 6.1: 0.35 × 0.30 × 0.04.
+    pub body_size: Vec3,
+    /// Largest total thrust the vehicle can produce (N); commands are clamped to `[0, max]`.
+    /// Default 4 m g ≈ 19.6 N (a thrust-to-weight ratio of 4, usual for small quadrotors).
+    pub max_thrust: f64,
+}
+
+impl Default for VehicleParams {
+    fn default() -> Self {
+        VehicleParams {
+            mass: 0.5,
+            inertia: Vec3::new(1.8e-3, 1.8e-3, 3.3e-3),
+            body_size: Vec3::new(0.35, 0.30, 0.04),
+            max_thrust: 4.0 * 0.5 * GRAVITY,
+        }
+    }
+}
+
+impl VehicleParams {
+    /// Half extents of the body box (m).
+    pub fn body_half(&self) -> Vec3 {
+        self.body_size * 0.5
+    }
+
+    /// Thrust that balances gravity, m g (N).
+    pub fn hover_thrust(&self) -> f64 {
+        self.mass * GRAVITY
+    }
+}
+
+/// Rigid-body state: position and velocity in the world frame, attitude as a unit quaternion
+/// (body → world), angular velocity in the body frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    /// Position r of the centre of mass (m, world).
+    pub position: Vec3,
+    /// Velocity ṙ (m/s, world).
+    pub velocity: Vec3,
+    /// Attitude R as a unit quaternion, body → world.
+    pub attitude: Quat,
+    /// Angular velocity ω (rad/s, body frame).
+    pub omega: Vec3,
+}
+
+impl State {
+    /// At rest at `position` (m) with yaw `yaw` (rad), level.
+    pub fn at_rest(position: Vec3, yaw: f64) -> Self {
+        State {
+            position,
+            velocity: Vec3::ZERO,
+            attitude: Quat::from_rotation_z(yaw),
+            omega: Vec3::ZERO,
+        }
+    }
+
+    /// Rotation matrix R (body → world).
+    pub fn rotation(&self) -> Mat3 {
+        Mat3::from_quat(self.attitude)
+    }
+
+    /// Roll, pitch, yaw (rad) with `R = Rz(ψ) Ry(θ) Rx(φ)`.
+    pub fn rpy(&self) -> Vec3 {
+        crate::math::rpy_from_rotation(&self.rotation())
+    }
+
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        crate::math::finite(self.position)
+            && crate::math::finite(self.velocity)
+            && crate::math::finite(self.omega)
+            && self.attitude.is_finite()
+    }
+}
+
+/// Control input `u = [T, τφ, τθ, τψ]` applied to the body (thesis §3.1).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Input {
+    /// Collective thrust T along body z (N).
+    pub thrust: f64,
+    /// Body torques `[τφ, τθ, τψ]` (N·m).
+    pub torque: Vec3,
+}
+
+/// Time derivative of [`State`].
+#[derive(Clone, Copy, Debug)]
+struct Derivative {
+    dp: Vec3,
+    dv: Vec3,
+    dq: Quat,
+    dw: Vec3,
+}
+
+/// Rigid-body dynamics, thesis eq. (3.1) in the z-up world frame:
+/// `m r̈ = −m g e3 + R [0, 0, T]ᵀ + f_e`, `I ω̇ = −ω × (I ω) + τ + Rᵀ m_e`, `Ṙ = R S(ω)`
+/// (as `q̇ = ½ q ⊗ (0, ω)` for the quaternion).
+fn derivative(p: &VehicleParams, s: &State, u: &Input, f_e: Vec3, m_e: Vec3) -> Derivative {
+    let rot = s.attitude;
+    let thrust_world = rot * Vec3::new(0.0, 0.0, u.thrust);
+    let dv = -GRAVITY * E3 + (thrust_world + f_e) / p.mass;
+    let i = p.inertia;
+    let iw = i * s.omega;
+    let torque = u.torque - s.omega.cross(iw) + rot.inverse() * m_e;
+    let dw = torque / i;
+    let dq = rot * Quat::from_xyzw(s.omega.x, s.omega.y, s.omega.z, 0.0) * 0.5;
+    Derivative {
+        dp: s.velocity,
+        dv,
+        dq,
+        dw,
+    }
+}
+
+fn advance(s: &State, d: &Derivative, h: f64) -> State {
+    State {
+        position: s.position + d.dp * h,
+        velocity: s.velocity + d.dv * h,
+        attitude: s.attitude + d.dq * h,
+        omega: s.omega + d.dw * h,
+    }
+}
+
+/// One classic fourth-order Runge–Kutta step of length `dt` (s) of eq. (3.1) with the input
+/// `u` held (zero-order hold) and the external force `f_e` (N, world) and moment `m_e`
+/// (N·m, world) constant over the step. The quaternion is re-normalised after the step.
+pub fn rk4_step(p: &VehicleParams, s: &State, u: &Input, f_e: Vec3, m_e: Vec3, dt: f64) -> State {
+    let k1 = derivative(p, s, u, f_e, m_e);
+    let s2 = advance(s, &k1, 0.5 * dt);
+    let k2 = derivative(p, &s2, u, f_e, m_e);
+    let s3 = advance(s, &k2, 0.5 * dt);
+    let k3 = derivative(p, &s3, u, f_e, m_e);
+    let s4 = advance(s, &k3, dt);
+    let k4 = derivative(p, &s4, u, f_e, m_e);
+    let w = dt / 6.0;
+    let mut next = State {
+        position: s.position + (k1.dp + k2.dp * 2.0 + k3.dp * 2.0 + k4.dp) * w,
+        velocity: s.velocity + (k1.dv + k2.dv * 2.0 + k3.dv * 2.0 + k4.dv) * w,
+        attitude: s.attitude + (k1.dq + k2.dq * 2.0 + k3.dq * 2.0 + k4.dq) * w,
+        omega: s.omega + (k1.dw + k2.dw * 2.0 + k3.dw * 2.0 + k4.dw) * w,
+    };
+    next.attitude = next.attitude.normalize();
+    next
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quaternion_stays_unit_under_spin() {
+        let p = VehicleParams::default();
+        let mut s = State::at_rest(Vec3::ZERO, 0.0);
+        s.omega = Vec3::new(3.0, -2.0, 1.0);
+        for _ in 0..10_000 {
+            s = rk4_step(&p, &s, &Input::default(), Vec3::ZERO, Vec3::ZERO, 1e-3);
+        }
+        assert!((s.attitude.length() - 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,306 @@
+//! The world: obstacles, their motions, and the one signed-distance query that the planner,
+//! the repulsive forces, the safety monitor and the contact detector all use.
+//!
+//! Queries take a cheap broad phase first (a bounding sphere per obstacle and per primitive)
+//! and only then the exact analytic distance, so a 15-obstacle world costs well under a
+//! microsecond per query.
+
+pub mod motion;
+pub mod shapes;
+
+pub use motion::Motion;
+pub use shapes::{box_sdf, Primitive, SignedDistance};
+
+use crate::math::{Quat, Vec3};
+use crate::planning::{ClearanceQuery, Reference};
+
+/// One obstacle: a union of convex primitives that moves as one rigid translation.
+#[derive(Clone, Debug)]
+pub struct Obstacle {
+    /// Name from the scene file (used in logs and errors).
+    pub name: String,
+    /// Geometry at rest (m).
+    pub parts: Vec<Primitive>,
+    /// Whether the planner knows about it (unknown obstacles are only sensed online).
+    pub known: bool,
+    /// How it moves.
+    pub motion: Motion,
+    /// Centre of a sphere enclosing all parts at rest (m).
+    bound_center: Vec3,
+    /// Radius of that sphere (m).
+    bound_radius: f64,
+}
+
+impl Obstacle {
+    /// Builds an obstacle from its parts (at least one).
+    pub fn new(
+        name: impl Into<String>,
+        parts: Vec<Primitive>,
+        known: bool,
+        motion: Motion,
+    ) -> Self {
+        let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+        for p in &parts {
+            let (a, b) = p.aabb();
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        let center = (lo + hi) * 0.5;
+        let radius = parts
+            .iter()
+            .map(|p| (p.center() - center).length() + p.bounding_radius())
+            .fold(0.0, f64::max);
+        Obstacle {
+            name: name.into(),
+            parts,
+            known,
+            motion,
+            bound_center: center,
+            bound_radius: radius,
+        }
+    }
+
+    /// Axis-aligned bounding box `(min, max)` at rest (m).
+    pub fn aabb(&self) -> (Vec3, Vec3) {
+        let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+        for p in &self.parts {
+            let (a, b) = p.aabb();
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+        (lo, hi)
+    }
+
+    /// Centre of the enclosing sphere at time `t` (s), m.
+    pub fn bound_center(&self, t: f64) -> Vec3 {
+        self.bound_center + self.motion.displacement(t)
+    }
+
+    /// Radius of the enclosing sphere (m).
+    pub fn bound_radius(&self) -> f64 {
+        self.bound_radius
+    }
+
+    /// Signed distance η (m) and outward gradient ∇η from point `p` at time `t` (s).
+    ///
+    /// The union's distance is the minimum over its parts: exact outside, negative inside.
+    pub fn signed_distance(&self, p: Vec3, t: f64) -> SignedDistance {
+        self.signed_distance_at(p, self.motion.displacement(t), f64::INFINITY)
+    }
+
+    /// As [`Obstacle::signed_distance`] with the displacement given (m); parts whose bounding
+    /// sphere is farther than `cutoff` (m) are skipped, so the result is exact whenever it is
+    /// below `cutoff` and is otherwise a value above `cutoff`.
+    fn signed_distance_at(&self, p: Vec3, offset: Vec3, cutoff: f64) -> SignedDistance {
+        let mut best = SignedDistance {
+            distance: f64::INFINITY,
+            gradient: Vec3::Z,
+        };
+        // Smallest lower bound among skipped parts: returned when every part was skipped.
+        let mut skipped = best;
+        for part in &self.parts {
+            let away = p - part.center() - offset;
+            let lower = away.length() - part.bounding_radius();
+            if lower > best.distance.min(cutoff) {
+                if lower < skipped.distance {
+                    skipped = SignedDistance {
+                        distance: lower,
+                        gradient: away.normalize_or(Vec3::Z),
+                    };
+                }
+                continue;
+            }
+            let d = part.signed_distance(p, offset);
+            if d.distance < best.distance {
+                best = d;
+            }
+        }
+        if best.distance.is_finite() {
+            best
+        } else {
+            skipped
+        }
+    }
+}
+
+/// An obstacle as the vehicle senses it at one instant (from its centre).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensedObstacle {
+    /// Index into [`World::obstacles`].
+    pub index: usize,
+    /// Distance η_i (m) from the vehicle centre to the surface, negative inside.
+    pub distance: f64,
+    /// Outward unit gradient ∇η_i.
+    pub gradient: Vec3,
+    /// Obstacle velocity v_ob,i (m/s).
+    pub velocity: Vec3,
+}
+
+/// Result of the body-to-obstacle distance query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyDistance {
+    /// η_min (m): distance from the body box to the nearest obstacle; ≤ 0 is a contact
+    /// (negative values are penetration depths).
+    pub distance: f64,
+    /// Index of the nearest obstacle, if any obstacle exists.
+    pub obstacle: Option<usize>,
+}
+
+/// All obstacles of a scene.
+#[derive(Clone, Debug, Default)]
+pub struct World {
+    /// The obstacles, in scene order.
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl World {
+    /// A world with the given obstacles.
+    pub fn new(obstacles: Vec<Obstacle>) -> Self {
+        World { obstacles }
+    }
+
+    /// Signed distance (m) from `p` to the nearest obstacle at time `t` (s), with the outward
+    /// gradient; `None` when the world is empty. Optionally restricted to known obstacles.
+    pub fn nearest(&self, p: Vec3, t: f64, known_only: bool) -> Option<SignedDistance> {
+        let mut best: Option<SignedDistance> = None;
+        for ob in &self.obstacles {
+            if known_only && !ob.known {
+                continue;
+            }
+            let offset = ob.motion.displacement(t);
+            let cutoff = best.map_or(f64::INFINITY, |b| b.distance);
+            let d = ob.signed_distance_at(p, offset, cutoff);
+            if best.is_none_or(|b| d.distance < b.distance) {
+                best = Some(d);
+            }
+        }
+        best
+    }
+
+    /// Fills `out` with every obstacle whose surface is within `range` (m) of the vehicle centre
+    /// `p` at time `t` (s): its η_i, ∇η_i and velocity. Reuses `out`'s allocation.
+    pub fn sense(&self, p: Vec3, t: f64, range: f64, out: &mut Vec<SensedObstacle>) {
+        out.clear();
+        for (index, ob) in self.obstacles.iter().enumerate() {
+            let offset = ob.motion.displacement(t);
+            let centre = ob.bound_center + offset;
+            if (p - centre).length() - ob.bound_radius > range {
+                continue;
+            }
+            let d = ob.signed_distance_at(p, offset, range);
+            if d.distance <= range {
+                out.push(SensedObstacle {
+                    index,
+                    distance: d.distance,
+                    gradient: d.gradient,
+                    velocity: ob.motion.velocity(t),
+                });
+            }
+        }
+    }
+
+    /// η_min: distance (m) from a body box (half extents `half`, m) at position `pos` (m) with
+    /// attitude `rot` to the nearest obstacle at time `t` (s); negative when overlapping.
+    pub fn body_distance(&self, pos: Vec3, rot: Quat, half: Vec3, t: f64) -> BodyDistance {
+        let body_radius = half.length();
+        let mut best = BodyDistance {
+            distance: f64::INFINITY,
+            obstacle: None,
+        };
+        for (i, ob) in self.obstacles.iter().enumerate() {
+            let offset = ob.motion.displacement(t);
+            let lower = (pos - ob.bound_center - offset).length() - ob.bound_radius - body_radius;
+            if lower >= best.distance {
+                continue;
+            }
+            for part in &ob.parts {
+                // The centre's distance minus the body's circumradius bounds the box distance
+                // from below; the exact query runs only where it can improve the minimum.
+                let centre_d = part.signed_distance(pos, offset).distance;
+                if centre_d - body_radius >= best.distance {
+                    continue;
+                }
+                let d = part.box_distance(offset, half, pos, rot);
+                if d < best.distance {
+                    best = BodyDistance {
+                        distance: d,
+                        obstacle: Some(i),
+                    };
+                }
+            }
+        }
+        best
+    }
+
+    /// Resolves every [`Motion::Crossing`] against the planned reference, so that each such
+    /// obstacle's rest centre plus its offset is on `r_r(at_time)` at `at_time`.
+    pub fn anchor_crossings(&mut self, reference: &Reference) {
+        for ob in &mut self.obstacles {
+            let rest = ob.bound_center;
+            if let Motion::Crossing {
+                at_time,
+                offset,
+                anchor,
+                ..
+            } = &mut ob.motion
+            {
+                *anchor = reference.sample(*at_time).position + *offset - rest;
+            }
+        }
+    }
+
+    /// The world as the planner sees it: known obstacles at their rest positions (t = 0).
+    pub fn known(&self) -> KnownWorld<'_> {
+        KnownWorld { world: self }
+    }
+}
+
+/// The known obstacles of a [`World`] at t = 0, as a [`ClearanceQuery`] for the planner and for
+/// the D_s of thesis eq. (5.14).
+#[derive(Clone, Copy, Debug)]
+pub struct KnownWorld<'a> {
+    world: &'a World,
+}
+
+impl ClearanceQuery for KnownWorld<'_> {
+    fn clearance(&self, p: Vec3) -> f64 {
+        self.world
+            .nearest(p, 0.0, true)
+            .map_or(f64::INFINITY, |d| d.distance)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sensing_keeps_only_obstacles_in_range() {
+        let w = World::new(vec![
+            Obstacle::new(
+                "near",
+                vec![Primitive::Sphere {
+                    center: Vec3::new(1.0, 0.0, 0.0),
+                    radius: 0.5,
+                }],
+                true,
+                Motion::Static,
+            ),
+            Obstacle::new(
+                "far",
+                vec![Primitive::Sphere {
+                    center: Vec3::new(10.0, 0.0, 0.0),
+                    radius: 0.5,
+                }],
+                true,
+                Motion::Static,
+            ),
+        ]);
+        let mut out = Vec::new();
+        w.sense(Vec3::ZERO, 0.0, 2.0, &mut out);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].index, 0);
+        assert!((out[0].distance - 0.5).abs() < 1e-12);
+        assert!((out[0].gradient - Vec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
+    }
+}

@@ -1,0 +1,247 @@
+//! Obstacle primitives and their signed-distance queries.
+//!
+//! Every obstacle is made of primitives (box with yaw, sphere, vertical cylinder); a box with a
+//! rectangular hole and compounds decompose into these. Point queries are analytic (a box SDF
+//! costs ~30 ns against ~90 ns for a general projection); the body-box distance that gives
+//! η_min uses parry3d-f64's GJK for box–box and box–cylinder pairs and an exact analytic form
+//! for box–sphere.
+
+use crate::math::{Mat3, Quat, Vec3};
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::{Cuboid, Cylinder};
+
+/// Signed distance (m) from a point to a surface and the outward unit gradient `∇η`.
+///
+/// `distance` is negative inside; `gradient` points away from the obstacle (towards the
+/// nearest surface point's outside) and has unit length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SignedDistance {
+    /// Signed distance η (m), negative inside.
+    pub distance: f64,
+    /// Outward unit gradient ∇η (dimensionless).
+    pub gradient: Vec3,
+}
+
+/// A convex primitive placed in the world (at rest; motions translate it).
+#[derive(Clone, Debug)]
+pub enum Primitive {
+    /// Box with centre (m), half extents (m) and yaw about world z (rad).
+    Cuboid {
+        /// Centre (m).
+        center: Vec3,
+        /// Half extents along the box's own x, y, z (m).
+        half: Vec3,
+        /// Yaw about world z (rad).
+        yaw: f64,
+    },
+    /// Sphere with centre (m) and radius (m).
+    Sphere {
+        /// Centre (m).
+        center: Vec3,
+        /// Radius (m).
+        radius: f64,
+    },
+    /// Cylinder with a vertical axis: centre (m, middle of the axis), radius (m), half height (m).
+    Cylinder {
+        /// Centre, middle of the axis (m).
+        center: Vec3,
+        /// Radius (m).
+        radius: f64,
+        /// Half of the height (m).
+        half_height: f64,
+    },
+}
+
+impl Primitive {
+    /// Centre of the primitive at rest (m).
+    pub fn center(&self) -> Vec3 {
+        match *self {
+            Primitive::Cuboid { center, .. }
+            | Primitive::Sphere { center, .. }
+            | Primitive::Cylinder { center, .. } => center,
+        }
+    }
+
+    /// Radius (m) of a sphere about [`Primitive::center`] that encloses the primitive.
+    pub fn bounding_radius(&self) -> f64 {
+        match *self {
+            Primitive::Cuboid { half, .. } => half.length(),
+            Primitive::Sphere { radius, .. } => radius,
+            Primitive::Cylinder {
+                radius,
+                half_height,
+                ..
+            } => (radius * radius + half_height * half_height).sqrt(),
+        }
+    }
+
+    /// Axis-aligned bounding box `(min, max)` of the primitive at rest (m).
+    pub fn aabb(&self) -> (Vec3, Vec3) {
+        match *self {
+            Primitive::Cuboid { center, half, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                let ex = (c * half.x).abs() + (s * half.y).abs();
+                let ey = (s * half.x).abs() + (c * half.y).abs();
+                let e = Vec3::new(ex, ey, half.z);
+                (center - e, center + e)
+            }
+            Primitive::Sphere { center, radius } => {
+                (center - Vec3::splat(radius), center + Vec3::splat(radius))
+            }
+            Primitive::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                let e = Vec3::new(radius, radius, half_height);
+                (center - e, center + e)
+            }
+        }
+    }
+
+    /// Signed distance and outward gradient from point `p` (m), the primitive displaced by
+    /// `offset` (m). Exact for all three primitives.
+    pub fn signed_distance(&self, p: Vec3, offset: Vec3) -> SignedDistance {
+        match *self {
+            Primitive::Cuboid { center, half, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                let d = p - center - offset;
+                // World → box frame: rotate by -yaw.
+                let q = Vec3::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z);
+                let (dist, gl) = box_sdf(q, half);
+                let g = Vec3::new(c * gl.x - s * gl.y, s * gl.x + c * gl.y, gl.z);
+                SignedDistance {
+                    distance: dist,
+                    gradient: g,
+                }
+            }
+            Primitive::Sphere { center, radius } => {
+                let d = p - center - offset;
+                let n = d.length();
+                let gradient = if n > 1e-12 { d / n } else { Vec3::Z };
+                SignedDistance {
+                    distance: n - radius,
+                    gradient,
+                }
+            }
+            Primitive::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                let d = p - center - offset;
+                let rho = (d.x * d.x + d.y * d.y).sqrt();
+                let radial = if rho > 1e-12 {
+                    Vec3::new(d.x / rho, d.y / rho, 0.0)
+                } else {
+                    Vec3::X
+                };
+                let axial = if d.z >= 0.0 { Vec3::Z } else { -Vec3::Z };
+                let a = rho - radius; // radial excess
+                let b = d.z.abs() - half_height; // axial excess
+                if a > 0.0 && b > 0.0 {
+                    let n = (a * a + b * b).sqrt();
+                    SignedDistance {
+                        distance: n,
+                        gradient: (radial * a + axial * b) / n,
+                    }
+                } else if a >= b {
+                    SignedDistance {
+                        distance: a,
+                        gradient: radial,
+                    }
+                } else {
+                    SignedDistance {
+                        distance: b,
+                        gradient: axial,
+                    }
+                }
+            }
+        }
+    }
+
+    /// Exact distance (m) between this primitive (displaced by `offset`, m) and a box with half
+    /// extents `half` (m) at position `pos` (m) and attitude `rot`; negative is the penetration
+    /// depth when they overlap.
+    pub fn box_distance(&self, offset: Vec3, half: Vec3, pos: Vec3, rot: Quat) -> f64 {
+        match *self {
+            Primitive::Sphere { center, radius } => {
+                // Distance from a ball to a box: box SDF at the ball centre, minus the radius.
+                let local = rot.inverse() * (center + offset - pos);
+                box_sdf(local, half).0 - radius
+            }
+            Primitive::Cuboid {
+                center,
+                half: h2,
+                yaw,
+            } => {
+                let p1 = Pose::from_parts(pos, rot);
+                let p2 = Pose::from_parts(center + offset, Quat::from_rotation_z(yaw));
+                gjk_distance(&p1, &Cuboid::new(half), &p2, &Cuboid::new(h2))
+            }
+            Primitive::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                // parry's cylinder axis is y: rotate it onto world z.
+                let p1 = Pose::from_parts(pos, rot);
+                let p2 = Pose::from_parts(
+                    center + offset,
+                    Quat::from_rotation_x(std::f64::consts::FRAC_PI_2),
+                );
+                gjk_distance(
+                    &p1,
+                    &Cuboid::new(half),
+                    &p2,
+                    &Cylinder::new(half_height, radius),
+                )
+            }
+        }
+    }
+}
+
+fn gjk_distance(
+    p1: &Pose,
+    s1: &dyn parry3d_f64::shape::Shape,
+    p2: &Pose,
+    s2: &dyn parry3d_f64::shape::Shape,
+) -> f64 {
+    match parry3d_f64::query::distance(p1, s1, p2, s2) {
+        Ok(d) if d.distance > 0.0 => d.distance,
+        _ => match parry3d_f64::query::contact(p1, s1, p2, s2, 0.0) {
+            Ok(Some(c)) => c.dist.min(0.0),
+            _ => 0.0,
+        },
+    }
+}
+
+/// Signed distance and outward gradient of an axis-aligned box centred at the origin with
+/// half extents `h` (m), at point `q` (m) in the box frame.
+pub fn box_sdf(q: Vec3, h: Vec3) -> (f64, Vec3) {
+    let d = q.abs() - h;
+    let sign = Vec3::new(
+        if q.x >= 0.0 { 1.0 } else { -1.0 },
+        if q.y >= 0.0 { 1.0 } else { -1.0 },
+        if q.z >= 0.0 { 1.0 } else { -1.0 },
+    );
+    let outside = d.max(Vec3::ZERO);
+    let n = outside.length();
+    if n > 0.0 {
+        (n, outside * sign / n)
+    } else {
+        // Inside: the nearest face is the one with the largest (least negative) excess.
+        if d.x >= d.y && d.x >= d.z {
+            (d.x, Vec3::new(sign.x, 0.0, 0.0))
+        } else if d.y >= d.z {
+            (d.y, Vec3::new(0.0, sign.y, 0.0))
+        } else {
+            (d.z, Vec3::new(0.0, 0.0, sign.z))
+        }
+    }
+}
+
+/// Rotation matrix of a yaw about z (rad); helper for drawing and scene tools.
+pub fn yaw_matrix(yaw: f64) -> Mat3 {
+    Mat3::from_rotation_z(yaw)
+}
