@@ -182,8 +182,8 @@ pub struct SrfConfig {
 impl Default for SrfConfig {
     fn default() -> Self {
         SrfConfig {
-            k_r: 0.002,
-            eta0: 0.45,
+            k_r: 0.1,
+            eta0: 0.6,
             min_distance: default_min_distance(),
         }
     }

@@ -2,8 +2,12 @@
 //!
 //! Greedy: from the current vertex, jump to the farthest later vertex whose straight segment
 //! is valid ([`segment_valid`], the same check RRT-Connect uses), and repeat from there; the
-//! whole pass is repeated until it removes nothing. No random numbers are drawn, so the result
-//! depends only on the input path and the world.
+//! whole pass is repeated until it removes nothing. [`shortcut`] then densifies the path and
+//! repeats the greedy pass on the dense points (like OMPL's `shortcutPath` on interpolated
+//! states), which pulls the path taut around the inflated obstacles: its corners end up at the
+//! margin from the obstacle edges they wrap around, the way the simplified OMPL paths of the
+//! thesis do. No random numbers are drawn, so the result depends only on the input path and
+//! the world.
 
 use super::rrt_connect::segment_valid;
 use super::{Bounds, ClearanceQuery};
@@ -30,6 +34,70 @@ pub fn shortcut<C: ClearanceQuery + ?Sized>(
     margin: f64,
     resolution: f64,
 ) -> Vec<Vec3> {
+    let mut current = vertex_shortcut(world, bounds, path, margin, resolution);
+    // Taut pulling: densify, let every point slide towards the midpoint of its neighbours as
+    // far as the segments stay valid (an elastic band), shortcut again; until the length
+    // stops improving.
+    let spacing = (10.0 * resolution).max(0.05);
+    for _ in 0..40 {
+        let mut dense = densify(&current, spacing);
+        relax(world, bounds, &mut dense, margin, resolution, 40);
+        let next = drop_collinear(&vertex_shortcut(world, bounds, &dense, margin, resolution));
+        let improved = path_length(&next) < path_length(&current) - 1e-4;
+        if path_length(&next) < path_length(&current) {
+            current = next;
+        }
+        if !improved {
+            break;
+        }
+    }
+    current
+}
+
+/// `sweeps` passes of elastic-band relaxation: each interior point moves towards the midpoint
+/// of its neighbours by the largest of 1, 1/2, 1/4 of the way that keeps both of its segments
+/// valid. Every accepted move keeps the path valid and does not lengthen it.
+fn relax<C: ClearanceQuery + ?Sized>(
+    world: &C,
+    bounds: &Bounds,
+    p: &mut [Vec3],
+    margin: f64,
+    resolution: f64,
+    sweeps: usize,
+) {
+    let n = p.len();
+    for _ in 0..sweeps {
+        let mut moved = 0.0;
+        for i in 1..n.saturating_sub(1) {
+            let d = (p[i - 1] + p[i + 1]) * 0.5 - p[i];
+            if d.length() < 1e-5 {
+                continue;
+            }
+            for frac in [1.0, 0.5, 0.25] {
+                let q = p[i] + d * frac;
+                if segment_valid(world, bounds, p[i - 1], q, margin, resolution)
+                    && segment_valid(world, bounds, q, p[i + 1], margin, resolution)
+                {
+                    p[i] = q;
+                    moved += d.length() * frac;
+                    break;
+                }
+            }
+        }
+        if moved < 1e-5 {
+            break;
+        }
+    }
+}
+
+/// Greedy vertex shortcut repeated until it removes nothing.
+fn vertex_shortcut<C: ClearanceQuery + ?Sized>(
+    world: &C,
+    bounds: &Bounds,
+    path: &[Vec3],
+    margin: f64,
+    resolution: f64,
+) -> Vec<Vec3> {
     let mut current = path.to_vec();
     loop {
         let next = shortcut_pass(world, bounds, &current, margin, resolution);
@@ -38,6 +106,38 @@ pub fn shortcut<C: ClearanceQuery + ?Sized>(
         }
         current = next;
     }
+}
+
+/// The path with extra points on each segment, at most `spacing` (m) apart.
+fn densify(path: &[Vec3], spacing: f64) -> Vec<Vec3> {
+    let mut out = Vec::with_capacity(path.len() * 4);
+    for w in path.windows(2) {
+        let n = ((w[0].distance(w[1]) / spacing).ceil() as usize).max(1);
+        for k in 0..n {
+            out.push(w[0].lerp(w[1], k as f64 / n as f64));
+        }
+    }
+    if let Some(last) = path.last() {
+        out.push(*last);
+    }
+    out
+}
+
+/// Removes interior points where the path goes straight on (within 1e-9 rad-ish).
+fn drop_collinear(path: &[Vec3]) -> Vec<Vec3> {
+    let mut out: Vec<Vec3> = Vec::with_capacity(path.len());
+    for &p in path {
+        if out.len() >= 2 {
+            let a = out[out.len() - 2];
+            let b = out[out.len() - 1];
+            let (u, v) = (b - a, p - b);
+            if u.cross(v).length() <= 1e-9 * u.length() * v.length() && u.dot(v) > 0.0 {
+                out.pop();
+            }
+        }
+        out.push(p);
+    }
+    out
 }
 
 /// One greedy farthest-valid-vertex pass.
