@@ -137,7 +137,8 @@ pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Scene, Scen
         } else {
             path
         };
-        invalid(file, field, e.into_inner().to_string())
+        let message = e.into_inner().to_string();
+        invalid(file, field, message.split_whitespace().collect::<Vec<_>>().join(" "))
     })?;
     build(spec, file, table)
 }

@@ -166,6 +166,8 @@ pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Fligh
     let mut state = State::at_rest(reference.start(), start_ref.yaw);
     let mut log = Vec::with_capacity(n_ctrl + 1);
     let mut sensed: Vec<SensedObstacle> = Vec::with_capacity(mission.world.obstacles.len());
+    let n_parts = mission.world.obstacles.iter().map(|o| o.parts.len()).sum();
+    let mut scratch = Vec::with_capacity(n_parts);
     let mut acc = summary::Accumulator::new(mission, controller.name());
     let mut airborne = false;
 
@@ -173,12 +175,15 @@ pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Fligh
         let t = k as f64 * dt_c;
         let r = reference.sample(t);
         let f_e = external_force(mission.disturbances, t);
-        mission
-            .world
-            .sense(state.position, t, sim.sensing_range_m, &mut sensed);
-        let body = mission
-            .world
-            .body_distance(state.position, state.attitude, half, t);
+        let body = mission.world.query(
+            state.position,
+            state.attitude,
+            half,
+            t,
+            sim.sensing_range_m,
+            &mut sensed,
+            &mut scratch,
+        );
         let clearance = ground_clearance(&state, half);
         if clearance > 0.02 {
             airborne = true;

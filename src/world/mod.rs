@@ -232,6 +232,75 @@ impl World {
         best
     }
 
+    /// The per-step query of the closed loop, in one pass over the obstacles: fills `sensed`
+    /// like [`World::sense`] and returns η_min like [`World::body_distance`], computing each
+    /// primitive's distance from the vehicle centre once for both. The exact body-box distance
+    /// runs only for primitives that can beat the best value found so far, nearest first;
+    /// `scratch` holds those candidates (both buffers keep their allocation between calls).
+    #[allow(clippy::too_many_arguments)]
+    pub fn query(
+        &self,
+        pos: Vec3,
+        rot: Quat,
+        half: Vec3,
+        t: f64,
+        range: f64,
+        sensed: &mut Vec<SensedObstacle>,
+        scratch: &mut Vec<(f64, usize, usize)>,
+    ) -> BodyDistance {
+        sensed.clear();
+        scratch.clear();
+        let body_radius = half.length();
+        // Upper bound on η_min: the body contains its centre, so its distance to a primitive is
+        // at most the centre's distance.
+        let mut upper = f64::INFINITY;
+        for (i, ob) in self.obstacles.iter().enumerate() {
+            let offset = ob.motion.displacement(t);
+            let mut nearest = SignedDistance {
+                distance: f64::INFINITY,
+                gradient: Vec3::Z,
+            };
+            for (j, part) in ob.parts.iter().enumerate() {
+                let d = part.signed_distance(pos, offset);
+                if d.distance < nearest.distance {
+                    nearest = d;
+                }
+                upper = upper.min(d.distance);
+                scratch.push((d.distance - body_radius, i, j));
+            }
+            if nearest.distance <= range {
+                sensed.push(SensedObstacle {
+                    index: i,
+                    distance: nearest.distance,
+                    gradient: nearest.gradient,
+                    velocity: ob.motion.velocity(t),
+                });
+            }
+        }
+        scratch.retain(|c| c.0 < upper);
+        scratch.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best = BodyDistance {
+            distance: upper,
+            obstacle: None,
+        };
+        let mut exact = f64::INFINITY;
+        for &(lower, i, j) in scratch.iter() {
+            if lower >= exact {
+                break;
+            }
+            let ob = &self.obstacles[i];
+            let d = ob.parts[j].box_distance(ob.motion.displacement(t), half, pos, rot);
+            if d < exact {
+                exact = d;
+                best = BodyDistance {
+                    distance: d,
+                    obstacle: Some(i),
+                };
+            }
+        }
+        best
+    }
+
     /// Resolves every [`Motion::Crossing`] against the planned reference, so that each such
     /// obstacle's rest centre plus its offset is on `r_r(at_time)` at `at_time`.
     pub fn anchor_crossings(&mut self, reference: &Reference) {
