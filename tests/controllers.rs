@@ -301,3 +301,57 @@ fn vrf_keeps_clear_of_a_wall_that_imp_overshoots_into_at_a_corner() {
     assert!(vrf.summary.contacts == 0, "{:?}", vrf.summary.min_eta_min_m);
     assert!(vrf.summary.peak_repulsive_force_n > 0.0);
 }
+
+#[test]
+fn an_unstable_attitude_loop_is_reported_as_diverged_not_as_a_flight() {
+    // GIVEN destabilising (negative) attitude gains, which the scene loader would refuse
+    let mut cfg = ControlConfig::default();
+    cfg.attitude.kp = cfg.attitude.kp.map(|k| -k);
+    let world = World::default();
+    let path = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(3.0, 0.0, 1.0)];
+    let f = mission_fly(&world, &path, 5.0, &[], ControllerKind::Pd, &cfg);
+    // THEN the run stops early with a reason
+    assert!(f.summary.diverged, "{:?}", f.summary);
+    assert_eq!(f.summary.outcome, quadnav::sim::Outcome::Diverged);
+    assert!(f.summary.divergence_reason.is_some());
+    assert!(f.summary.flight_time_s < 5.0);
+    assert!(!f.summary.reached_goal);
+}
+
+#[test]
+fn the_rotor_mixer_saturates_the_applied_input_to_the_rotor_limits() {
+    // GIVEN the '+' mixer with weak rotors (total 8 N) and a demanding reference
+    let cfg = ControlConfig::default();
+    let world = World::default();
+    let v = VehicleParams::default();
+    let reference = Reference::constant_speed(
+        &[Vec3::new(0.0, 0.0, 0.5), Vec3::new(0.0, 0.0, 6.0)],
+        2.0,
+        0.0,
+    )
+    .unwrap();
+    let mixer = quadnav::vehicle::MixerConfig {
+        max_rotor_thrust: 2.0,
+        ..Default::default()
+    };
+    let sim = SimConfig {
+        mixer: Some(mixer),
+        ..SimConfig::default()
+    };
+    let mission = Mission {
+        world: &world,
+        reference: &reference,
+        vehicle: &v,
+        disturbances: &[],
+        d_s: 1.0,
+        sim: &sim,
+        seed: 0,
+    };
+    let f = simulate(&mission, ControllerKind::Se3.build(&cfg, &v).as_mut());
+    // THEN the applied thrust never exceeds 4 f_max, and it does saturate
+    let peak = f.log.iter().map(|r| r.thrust).fold(0.0, f64::max);
+    assert!(peak <= 4.0 * mixer.max_rotor_thrust + 1e-9, "{peak}");
+    assert!(peak > 4.0 * mixer.max_rotor_thrust - 1e-6, "{peak}");
+    // and the vehicle still climbs (8 N > m g = 4.9 N) and reaches the goal after settling
+    assert!(f.summary.reached_goal, "{:?}", f.summary);
+}
