@@ -3,6 +3,7 @@
 //! PD of eq. (3.6) gives the torques.
 
 use super::config::{AttitudeGains, ControlConfig};
+use super::{check_command, Command, ControlError};
 use crate::math::{euler_rates, wrap_angle, Vec3};
 use crate::vehicle::State;
 
@@ -78,4 +79,25 @@ pub fn attitude_pd(
     let kp = Vec3::from_array(gains.kp);
     let kd = Vec3::from_array(gains.kd);
     kp * e - kd * rates
+}
+
+/// The whole attitude layer: desired force `f_d` (N) to thrust and torques via
+/// [`force_to_attitude`] and [`attitude_pd`], packed with the repulsive force `f_r` (N) that is
+/// logged. Fails when the command is not finite.
+pub fn command_from_force(
+    f_d: Vec3,
+    f_r: Vec3,
+    state: &State,
+    yaw_d: f64,
+    cfg: &ControlConfig,
+) -> Result<Command, ControlError> {
+    let rpy = state.rpy();
+    let target = force_to_attitude(f_d, rpy, yaw_d, cfg);
+    let torque = attitude_pd(&target, state, rpy, &cfg.attitude);
+    check_command(Command {
+        thrust: target.thrust,
+        torque,
+        repulsive_force: f_r,
+        desired_force: f_d,
+    })
 }

@@ -1,10 +1,9 @@
 //! Impedance control with virtual repulsive forces: `imp` (no repulsion), `srf` (eq. 5.3),
 //! `vrf` (eqs. 5.6, 6.1); thesis §5.3, eq. (5.9), in the z-up frame.
 
-use super::attitude::{attitude_pd, force_to_attitude};
+use super::attitude::command_from_force;
 use super::{
-    check_command, check_input, Command, ControlConfig, ControlError, ControlInput, Controller,
-    Coupling,
+    check_input, Command, ControlConfig, ControlError, ControlInput, Controller, Coupling,
 };
 use crate::math::{Vec3, E3, GRAVITY};
 use crate::repulsion::{total_force, RepulsionKind, RepulsionParams};
@@ -86,14 +85,6 @@ impl Controller for Impedance {
                 ratio * (spring + f_r) + (ratio - 1.0) * f_e + m * GRAVITY * E3
             }
         };
-        let rpy = s.rpy();
-        let target = force_to_attitude(f_d, rpy, r.yaw, &self.cfg);
-        let torque = attitude_pd(&target, s, rpy, &self.cfg.attitude);
-        check_command(Command {
-            thrust: target.thrust,
-            torque,
-            repulsive_force: f_r,
-            desired_force: f_d,
-        })
+        command_from_force(f_d, f_r, s, r.yaw, &self.cfg)
     }
 }

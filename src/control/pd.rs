@@ -1,9 +1,7 @@
 //! Hierarchical PD controller, thesis eqs. (3.6)–(3.9), in the z-up frame.
 
-use super::attitude::{attitude_pd, force_to_attitude};
-use super::{
-    check_command, check_input, Command, ControlConfig, ControlError, ControlInput, Controller,
-};
+use super::attitude::command_from_force;
+use super::{check_input, Command, ControlConfig, ControlError, ControlInput, Controller};
 use crate::math::{Vec3, GRAVITY};
 use crate::vehicle::VehicleParams;
 
@@ -42,14 +40,6 @@ impl Controller for Pd {
         // m (U + g e3) is the force whose vertical part over cos θ cos φ is (3.7) and whose
         // horizontal parts over T are (3.9).
         let f_d = self.mass * (u + Vec3::new(0.0, 0.0, GRAVITY));
-        let rpy = s.rpy();
-        let target = force_to_attitude(f_d, rpy, r.yaw, &self.cfg);
-        let torque = attitude_pd(&target, s, rpy, &self.cfg.attitude);
-        check_command(Command {
-            thrust: target.thrust,
-            torque,
-            repulsive_force: Vec3::ZERO,
-            desired_force: f_d,
-        })
+        command_from_force(f_d, Vec3::ZERO, s, r.yaw, &self.cfg)
     }
 }
