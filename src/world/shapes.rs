@@ -8,7 +8,10 @@
 
 use crate::math::{Mat3, Quat, Vec3};
 use parry3d_f64::math::Pose;
-use parry3d_f64::shape::{Cuboid, Cylinder};
+use parry3d_f64::query::epa::EPA;
+use parry3d_f64::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
+use parry3d_f64::shape::{Cuboid, Cylinder, SupportMap};
+use std::cell::RefCell;
 
 /// Signed distance (m) from a point to a surface and the outward unit gradient `∇η`.
 ///
@@ -201,19 +204,29 @@ impl Primitive {
     }
 }
 
-fn gjk_distance(
-    p1: &Pose,
-    s1: &dyn parry3d_f64::shape::Shape,
-    p2: &Pose,
-    s2: &dyn parry3d_f64::shape::Shape,
-) -> f64 {
-    match parry3d_f64::query::distance(p1, s1, p2, s2) {
-        Ok(d) if d.distance > 0.0 => d.distance,
-        _ => match parry3d_f64::query::contact(p1, s1, p2, s2, 0.0) {
-            Ok(Some(c)) => c.dist.min(0.0),
-            _ => 0.0,
-        },
+/// Signed distance (m) between two convex support-mapped shapes: GJK when they are apart, EPA
+/// penetration depth (negative) when they overlap. The EPA buffers are kept per thread, so
+/// the query does not allocate once warmed up.
+fn gjk_distance<G1: SupportMap, G2: SupportMap>(p1: &Pose, s1: &G1, p2: &Pose, s2: &G2) -> f64 {
+    let pos12 = p1.inv_mul(p2);
+    let dir = pos12.translation.try_normalize().unwrap_or(Vec3::X);
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(&pos12, s1, s2, dir));
+    match gjk::closest_points(&pos12, s1, s2, f64::MAX, true, &mut simplex) {
+        GJKResult::ClosestPoints(a, b, _) => (b - a).length(),
+        GJKResult::Intersection => EPA_BUFFERS.with(|epa| {
+            match epa.borrow_mut().closest_points(&pos12, s1, s2, &simplex) {
+                Some((a, b, n)) => (b - a).dot(n).min(0.0),
+                None => 0.0,
+            }
+        }),
+        // Not reached with an unbounded max_dist; treat as touching.
+        GJKResult::Proximity(_) | GJKResult::NoIntersection(_) => 0.0,
     }
+}
+
+thread_local! {
+    static EPA_BUFFERS: RefCell<EPA> = RefCell::new(EPA::new());
 }
 
 /// Signed distance and outward gradient of an axis-aligned box centred at the origin with
