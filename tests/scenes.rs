@@ -27,23 +27,49 @@ fn shapes(name: &str) -> Vec<String> {
 fn office_has_eight_walls_six_furnishings_and_starts_on_the_floor_under_a_table() {
     let s = scene::load("office", &[]).unwrap();
     assert_eq!(s.world.obstacles.len(), 14);
-    let walls = s.world.obstacles.iter().filter(|o| o.name.starts_with("wall")).count();
+    let walls = s
+        .world
+        .obstacles
+        .iter()
+        .filter(|o| o.name.starts_with("wall"))
+        .count();
     assert_eq!(walls, 8);
-    let doorways = shapes("office").iter().filter(|k| *k == "box_with_hole").count();
+    let doorways = shapes("office")
+        .iter()
+        .filter(|k| *k == "box_with_hole")
+        .count();
     assert_eq!(doorways, 4, "inner walls have doorways");
     // On the floor: the body's underside (half height 0.02 m) rests on z = 0.
     assert!((s.start.z - s.vehicle.body_size.z / 2.0).abs() < 1e-12);
     // Under the table: a part of the table is straight above the start.
-    let table = s.world.obstacles.iter().find(|o| o.name == "table").unwrap();
-    let above = table
-        .parts
+    let table = s
+        .world
+        .obstacles
         .iter()
-        .any(|p| p.signed_distance(s.start + Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO).distance > 0.0 && {
-            let (lo, hi) = p.aabb();
-            lo.x <= s.start.x && s.start.x <= hi.x && lo.y <= s.start.y && s.start.y <= hi.y && lo.z > s.start.z
-        });
+        .find(|o| o.name == "table")
+        .unwrap();
+    let above = table.parts.iter().any(|p| {
+        p.signed_distance(s.start + Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO)
+            .distance
+            > 0.0
+            && {
+                let (lo, hi) = p.aabb();
+                lo.x <= s.start.x
+                    && s.start.x <= hi.x
+                    && lo.y <= s.start.y
+                    && s.start.y <= hi.y
+                    && lo.z > s.start.z
+            }
+    });
     assert!(above);
-    assert_eq!(s.controllers, vec![ControllerKind::Se3, ControllerKind::Srf, ControllerKind::Vrf]);
+    assert_eq!(
+        s.controllers,
+        vec![
+            ControllerKind::Se3,
+            ControllerKind::Srf,
+            ControllerKind::Vrf
+        ]
+    );
 }
 
 #[test]
@@ -60,7 +86,12 @@ fn outdoor_has_fifteen_obstacles_a_hole_the_path_goes_through_and_a_push_from_6_
     let gate = s.world.obstacles.iter().find(|o| o.name == "gate").unwrap();
     let (lo, hi) = gate.aabb();
     let eps = 1e-9;
-    assert!(lo.y <= s.bounds.min.y + eps && hi.y >= s.bounds.max.y - eps && hi.z >= s.bounds.max.z - eps, "{lo:?} {hi:?}");
+    assert!(
+        lo.y <= s.bounds.min.y + eps
+            && hi.y >= s.bounds.max.y - eps
+            && hi.z >= s.bounds.max.z - eps,
+        "{lo:?} {hi:?}"
+    );
     let x_gate = (lo.x + hi.x) / 2.0;
     let w = p.reference.waypoints();
     let crossing = w
@@ -69,7 +100,14 @@ fn outdoor_has_fifteen_obstacles_a_hole_the_path_goes_through_and_a_push_from_6_
         .map(|seg| seg[0].lerp(seg[1], (x_gate - seg[0].x) / (seg[1].x - seg[0].x)))
         .expect("the path crosses the gate");
     assert!(gate.signed_distance(crossing, 0.0).distance >= s.planner.margin - 1e-6);
-    assert_eq!(s.controllers, vec![ControllerKind::Se3, ControllerKind::Imp, ControllerKind::Vrf]);
+    assert_eq!(
+        s.controllers,
+        vec![
+            ControllerKind::Se3,
+            ControllerKind::Imp,
+            ControllerKind::Vrf
+        ]
+    );
 }
 
 #[test]
@@ -86,7 +124,12 @@ fn moving_rearranges_the_outdoor_obstacles_and_adds_an_unknown_one_crossing_the_
     // Same obstacles as outdoor, other places, other start and goal.
     let outdoor = scene::load("outdoor", &[]).unwrap();
     let mut a: Vec<_> = known.iter().map(|o| o.name.clone()).collect();
-    let mut b: Vec<_> = outdoor.world.obstacles.iter().map(|o| o.name.clone()).collect();
+    let mut b: Vec<_> = outdoor
+        .world
+        .obstacles
+        .iter()
+        .map(|o| o.name.clone())
+        .collect();
     a.sort();
     b.sort();
     assert_eq!(a, b);
@@ -95,11 +138,19 @@ fn moving_rearranges_the_outdoor_obstacles_and_adds_an_unknown_one_crossing_the_
     // point happens between 4.5 s and 5.5 s and is within its radius.
     let (t_min, d_min) = (0..=200)
         .map(|k| k as f64 * 0.05)
-        .map(|t| (t, (ob.bound_center(t) - p.reference.sample(t).position).length()))
+        .map(|t| {
+            (
+                t,
+                (ob.bound_center(t) - p.reference.sample(t).position).length(),
+            )
+        })
         .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
     assert!((4.5..=5.5).contains(&t_min), "closest at {t_min} s");
     assert!(d_min < ob.bound_radius(), "closest {d_min} m");
-    assert_eq!(s.controllers, vec![ControllerKind::Se3, ControllerKind::Vrf]);
+    assert_eq!(
+        s.controllers,
+        vec![ControllerKind::Se3, ControllerKind::Vrf]
+    );
 }
 
 fn fly(p: &Prepared, k: ControllerKind) -> Flight {
@@ -114,9 +165,20 @@ fn office_se3_touches_obstacles_while_srf_and_vrf_do_not_for_seeds_1_to_20() {
         let srf = fly(&p, ControllerKind::Srf).summary;
         let vrf = fly(&p, ControllerKind::Vrf).summary;
         assert!(se3.contacts >= 1, "seed {seed}: se3 {se3:?}");
-        assert_eq!(srf.contacts, 0, "seed {seed}: srf min η {}", srf.min_eta_min_m);
-        assert_eq!(vrf.contacts, 0, "seed {seed}: vrf min η {}", vrf.min_eta_min_m);
-        assert!(vrf.reached_goal && vrf.outcome == Outcome::Completed, "seed {seed}: {vrf:?}");
+        assert_eq!(
+            srf.contacts, 0,
+            "seed {seed}: srf min η {}",
+            srf.min_eta_min_m
+        );
+        assert_eq!(
+            vrf.contacts, 0,
+            "seed {seed}: vrf min η {}",
+            vrf.min_eta_min_m
+        );
+        assert!(
+            vrf.reached_goal && vrf.outcome == Outcome::Completed,
+            "seed {seed}: {vrf:?}"
+        );
         assert_eq!(vrf.ground_contacts, 0);
         assert_eq!(se3.seed, seed);
     }
@@ -130,8 +192,16 @@ fn outdoor_se3_and_imp_touch_obstacles_vrf_does_not_and_imp_limits_the_push_for_
         let imp = fly(&p, ControllerKind::Imp);
         let vrf = fly(&p, ControllerKind::Vrf);
         assert!(se3.summary.contacts >= 1, "seed {seed}");
-        assert!(imp.summary.contacts >= 1, "seed {seed}: imp min η {}", imp.summary.min_eta_min_m);
-        assert_eq!(vrf.summary.contacts, 0, "seed {seed}: vrf min η {}", vrf.summary.min_eta_min_m);
+        assert!(
+            imp.summary.contacts >= 1,
+            "seed {seed}: imp min η {}",
+            imp.summary.min_eta_min_m
+        );
+        assert_eq!(
+            vrf.summary.contacts, 0,
+            "seed {seed}: vrf min η {}",
+            vrf.summary.min_eta_min_m
+        );
         assert!(vrf.summary.reached_goal, "seed {seed}");
         // During the push (and the second after it) the impedance law deviates less: it knows f_e.
         let peak = |f: &Flight| {
@@ -141,7 +211,12 @@ fn outdoor_se3_and_imp_touch_obstacles_vrf_does_not_and_imp_limits_the_push_for_
                 .map(|r| r.tracking_error)
                 .fold(0.0, f64::max)
         };
-        assert!(peak(&imp) < 0.7 * peak(&se3), "seed {seed}: imp {} se3 {}", peak(&imp), peak(&se3));
+        assert!(
+            peak(&imp) < 0.7 * peak(&se3),
+            "seed {seed}: imp {} se3 {}",
+            peak(&imp),
+            peak(&se3)
+        );
     }
 }
 
@@ -152,11 +227,23 @@ fn moving_se3_is_hit_and_vrf_dodges_for_seeds_1_to_20() {
         let se3 = fly(&p, ControllerKind::Se3).summary;
         let vrf = fly(&p, ControllerKind::Vrf).summary;
         assert!(se3.contacts >= 1, "seed {seed}");
-        assert!(se3.contact_obstacles.contains(&"moving-ball".to_string()), "seed {seed}: {:?}", se3.contact_obstacles);
-        assert_eq!(vrf.contacts, 0, "seed {seed}: vrf min η {}", vrf.min_eta_min_m);
+        assert!(
+            se3.contact_obstacles.contains(&"moving-ball".to_string()),
+            "seed {seed}: {:?}",
+            se3.contact_obstacles
+        );
+        assert_eq!(
+            vrf.contacts, 0,
+            "seed {seed}: vrf min η {}",
+            vrf.min_eta_min_m
+        );
         assert!(vrf.reached_goal, "seed {seed}");
         // The dodge needs a much larger repulsive force than the static obstacles (thesis Fig. 6.13).
-        assert!(vrf.peak_repulsive_force_n > 5.0, "seed {seed}: {}", vrf.peak_repulsive_force_n);
+        assert!(
+            vrf.peak_repulsive_force_n > 5.0,
+            "seed {seed}: {}",
+            vrf.peak_repulsive_force_n
+        );
     }
 }
 
@@ -200,7 +287,11 @@ velocity = [0.5, 0.0, 0.0]
 fn err(text: &str, sets: &[&str]) -> (String, String) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     match scene::parse(text, "bad.toml", &sets) {
-        Err(SceneError::Invalid { file, field, message }) => {
+        Err(SceneError::Invalid {
+            file,
+            field,
+            message,
+        }) => {
             assert_eq!(file, "bad.toml");
             (field, message)
         }
@@ -228,19 +319,47 @@ fn each_kind_of_malformed_scene_names_its_field() {
         (&["bounds.min=[6.0, 0.0, 0.0]"], "bounds", "min"),
         (&["bounds.min=[0.0, 0.0, -1.0]"], "bounds.min", "ground"),
         (&["obstacle.0.radius=-0.3"], "obstacle[0].radius", "> 0"),
-        (&["obstacle.0.shape=\"cone\""], "obstacle[0].shape", "allowed"),
-        (&["obstacle.0.size=[1.0, 1.0, 1.0]"], "obstacle[0].size", "does not belong"),
+        (
+            &["obstacle.0.shape=\"cone\""],
+            "obstacle[0].shape",
+            "allowed",
+        ),
+        (
+            &["obstacle.0.size=[1.0, 1.0, 1.0]"],
+            "obstacle[0].size",
+            "does not belong",
+        ),
         (&["obstacle.0.colour=\"red\""], "obstacle[0]", "colour"),
-        (&["obstacle.1.motion.kind=\"teleport\""], "obstacle[1].motion.kind", "allowed"),
-        (&["obstacle.1.motion.end_time=0.5"], "obstacle[1].motion.end_time", "after"),
-        (&["obstacle.1.motion.period=2.0"], "obstacle[1].motion.period", "does not belong"),
+        (
+            &["obstacle.1.motion.kind=\"teleport\""],
+            "obstacle[1].motion.kind",
+            "allowed",
+        ),
+        (
+            &["obstacle.1.motion.end_time=0.5"],
+            "obstacle[1].motion.end_time",
+            "after",
+        ),
+        (
+            &["obstacle.1.motion.period=2.0"],
+            "obstacle[1].motion.period",
+            "does not belong",
+        ),
         (&["controllers=[\"se3\", \"lqr\"]"], "controllers[1]", "lqr"),
         (&["planner.resolution=0.0"], "planner.resolution", ""),
         (&["planner.range=-1.0"], "planner.range", ""),
-        (&["sim.control_rate_hz=300"], "sim.control_rate_hz", "multiple"),
+        (
+            &["sim.control_rate_hz=300"],
+            "sim.control_rate_hz",
+            "multiple",
+        ),
         (&["vehicle.mass=0.0"], "vehicle.mass", "> 0"),
         (&["vehicle.max_thrust=2.0"], "vehicle.max_thrust", "weight"),
-        (&["control.impedance.virtual_mass=0.4"], "control.impedance.virtual_mass", "exceed"),
+        (
+            &["control.impedance.virtual_mass=0.4"],
+            "control.impedance.virtual_mass",
+            "exceed",
+        ),
         (&["control.vrf.k_m=-1.0"], "control.vrf.k_m", ">= 0"),
         (&["control.max_tilt_deg=95.0"], "control.max_tilt_deg", "90"),
         (&["control.pd.kp=[1.0, 2.0]"], "control.pd.kp", ""),
@@ -251,8 +370,14 @@ fn each_kind_of_malformed_scene_names_its_field() {
     ];
     for (sets, field, word) in cases {
         let (f, m) = err(MINIMAL, sets);
-        assert!(f.contains(field), "{sets:?}: field `{f}` (message: {m}), expected `{field}`");
-        assert!(m.contains(word) || f.contains(word), "{sets:?}: `{f}`: `{m}` lacks `{word}`");
+        assert!(
+            f.contains(field),
+            "{sets:?}: field `{f}` (message: {m}), expected `{field}`"
+        );
+        assert!(
+            m.contains(word) || f.contains(word),
+            "{sets:?}: `{f}`: `{m}` lacks `{word}`"
+        );
     }
 }
 
@@ -282,7 +407,10 @@ fn malformed_shapes_and_motions_in_the_text_name_their_field() {
     ];
     for (extra, field, word) in cases {
         let (f, m) = err(&with(extra), &[]);
-        assert!(f.contains(field), "field `{f}` (message: {m}), expected `{field}`");
+        assert!(
+            f.contains(field),
+            "field `{f}` (message: {m}), expected `{field}`"
+        );
         assert!(m.contains(word), "`{f}`: `{m}` lacks `{word}`");
     }
     // A TOML syntax error names the line.
@@ -296,5 +424,38 @@ fn a_missing_scene_file_is_reported_as_unknown() {
     match scene::load("no/such/scene.toml", &[]) {
         Err(SceneError::Unknown(n)) => assert_eq!(n, "no/such/scene.toml"),
         other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn planned_paths_keep_the_margin_when_rechecked_at_1_mm_for_seeds_1_to_20() {
+    use quadnav::planning::ClearanceQuery;
+    for name in ["office", "outdoor", "moving"] {
+        for seed in 1..=20 {
+            let p = prepared(name, seed);
+            let s = &p.scene;
+            let known = s.world.known();
+            let path = &p.plan.path;
+            assert_eq!(path[0], s.start);
+            assert_eq!(*path.last().unwrap(), s.goal);
+            let mut worst = f64::INFINITY;
+            for w in path.windows(2) {
+                let n = (w[0].distance(w[1]) / 1e-3).ceil() as usize;
+                for k in 0..=n {
+                    let q = w[0].lerp(w[1], k as f64 / n as f64);
+                    assert!(
+                        s.bounds.contains(q),
+                        "{name} seed {seed}: {q:?} out of bounds"
+                    );
+                    worst = worst.min(known.clearance(q));
+                }
+            }
+            assert!(
+                worst >= s.planner.margin - 1e-9,
+                "{name} seed {seed}: clearance {worst}"
+            );
+            // D_s is the reference's clearance, at least the margin.
+            assert!(p.d_s >= s.planner.margin - 1e-9 && p.d_s <= worst + s.planner.resolution);
+        }
     }
 }
