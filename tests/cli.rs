@@ -43,7 +43,16 @@ const SUMMARY_KEYS: [&str; 12] = [
 fn compare_writes_the_output_contract() {
     let dir = temp("compare");
     let o = quadnav(
-        &["compare", "moving", "--controllers", "se3,vrf", "--seed", "3", "--out", "out"],
+        &[
+            "compare",
+            "moving",
+            "--controllers",
+            "se3,vrf",
+            "--seed",
+            "3",
+            "--out",
+            "out",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -61,7 +70,8 @@ fn compare_writes_the_output_contract() {
         assert!((t1 - 0.005).abs() < 1e-12);
     }
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(scene.join("summary.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(scene.join("summary.json")).unwrap())
+            .unwrap();
     let arr = summary.as_array().unwrap();
     assert_eq!(arr.len(), 2);
     for s in arr {
@@ -88,7 +98,16 @@ fn compare_writes_the_output_contract() {
 fn run_flies_one_controller_with_overrides() {
     let dir = temp("run");
     let o = quadnav(
-        &["run", "office", "--controller", "pd", "--set", "duration=14", "--out", "o"],
+        &[
+            "run",
+            "office",
+            "--controller",
+            "pd",
+            "--set",
+            "duration=14",
+            "--out",
+            "o",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -100,7 +119,10 @@ fn run_flies_one_controller_with_overrides() {
 #[test]
 fn plan_json_prints_one_object_per_trial_with_the_contract_keys() {
     let dir = temp("plan");
-    let o = quadnav(&["plan", "office", "--trials", "4", "--seed", "10", "--json"], &dir);
+    let o = quadnav(
+        &["plan", "office", "--trials", "4", "--seed", "10", "--json"],
+        &dir,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let lines: Vec<serde_json::Value> = String::from_utf8(o.stdout)
         .unwrap()
@@ -141,14 +163,50 @@ fn bad_input_gets_an_error_naming_what_is_wrong_and_no_panic() {
         (&["run", "office", "--controller", "lqr"], "lqr"),
         (&["compare", "office", "--controllers", "se3,nope"], "nope"),
         (&["compare", "atlantis"], "atlantis"),
-        (&["run", "office", "--controller", "vrf", "--set", "control.vrf.eta0=-1"], "control.vrf.eta0"),
-        (&["run", "office", "--controller", "imp", "--set", "control.impedance.virtual_mass=0.3"], "virtual_mass"),
+        (
+            &[
+                "run",
+                "office",
+                "--controller",
+                "vrf",
+                "--set",
+                "control.vrf.eta0=-1",
+            ],
+            "control.vrf.eta0",
+        ),
+        (
+            &[
+                "run",
+                "office",
+                "--controller",
+                "imp",
+                "--set",
+                "control.impedance.virtual_mass=0.3",
+            ],
+            "virtual_mass",
+        ),
         (&["plan", "broken.toml"], "broken.toml"),
         (&["plan", "office", "--trials", "0"], "trials"),
-        (&["run", "office", "--controller", "vrf", "--set", "planner.max_iterations=1"], "planning failed"),
+        (
+            &[
+                "run",
+                "office",
+                "--controller",
+                "vrf",
+                "--set",
+                "planner.max_iterations=1",
+            ],
+            "planning failed",
+        ),
         (&["scene", "show", "nowhere"], "nowhere"),
-        (&["run", "office", "--controller", "vrf", "--seed=-4"], "seed"),
-        (&["run", "office", "--controller", "vrf", "--bogus"], "--bogus"),
+        (
+            &["run", "office", "--controller", "vrf", "--seed=-4"],
+            "seed",
+        ),
+        (
+            &["run", "office", "--controller", "vrf", "--bogus"],
+            "--bogus",
+        ),
     ];
     for (args, word) in cases {
         let o = quadnav(args, &dir);

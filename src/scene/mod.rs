@@ -138,7 +138,11 @@ pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Scene, Scen
             path
         };
         let message = e.into_inner().to_string();
-        invalid(file, field, message.split_whitespace().collect::<Vec<_>>().join(" "))
+        invalid(
+            file,
+            field,
+            message.split_whitespace().collect::<Vec<_>>().join(" "),
+        )
     })?;
     build(spec, file, table)
 }
