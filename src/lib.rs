@@ -14,6 +14,7 @@ pub mod experiment;
 pub mod math;
 pub mod output;
 pub mod planning;
+pub mod report;
 pub mod repulsion;
 pub mod safety;
 pub mod scene;

@@ -1,15 +1,16 @@
 //! The `quadnav` command-line tool. With no arguments it runs the thesis's chapter 6: every
 //! built-in scene flown by its set of controllers, a summary table printed and everything
-//! written under `./quadnav-out/`.
+//! written under `./quadnav-out/`, with the figures and `index.html` of the report.
 
 use clap::{Parser, Subcommand};
 use quadnav::control::ControllerKind;
 use quadnav::experiment::{prepare, Prepared};
 use quadnav::output::{to_json, write_comparison};
 use quadnav::planning::rrt_connect;
+use quadnav::report::{self, Progress, ReportOptions, SceneReport};
 use quadnav::scene::{self, Scene};
 use quadnav::sim::{Flight, Summary};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -17,7 +18,7 @@ use std::process::ExitCode;
     name = "quadnav",
     version,
     about = "Safe navigation of quadrotor UAVs among obstacles: RRT-Connect + impedance control with virtual repulsive forces",
-    long_about = "Safe navigation of quadrotor UAVs among obstacles.\n\nWith no command, runs `compare` on the three built-in scenes (office, outdoor, moving) with the thesis's controllers and writes everything under ./quadnav-out/."
+    long_about = "Safe navigation of quadrotor UAVs among obstacles.\n\nWith no command, runs `compare` on the three built-in scenes (office, outdoor, moving) with the thesis's controllers and writes everything under ./quadnav-out/, with the report page quadnav-out/index.html."
 )]
 struct Cli {
     /// Print nothing but errors.
@@ -39,6 +40,45 @@ struct SceneArgs {
     seed: Option<u64>,
 }
 
+/// What `run` and `compare` draw after writing their outputs.
+#[derive(clap::Args, Clone)]
+struct ReportArgs {
+    /// Write no figures, animation or index.html (only the CSV, JSON and TOML files).
+    #[arg(long)]
+    no_report: bool,
+    /// Write the figures but not the flight animation (animation.gif).
+    #[arg(long)]
+    no_animation: bool,
+    /// Frames per second of flight time in animation.gif (1 to 50).
+    #[arg(long, value_name = "N", default_value_t = ReportOptions::default().gif_fps)]
+    gif_fps: u32,
+    /// Width of animation.gif in pixels (160 to 2000); the height follows the scene.
+    #[arg(long, value_name = "PX", default_value_t = ReportOptions::default().gif_width)]
+    gif_width: u32,
+}
+
+impl ReportArgs {
+    /// The report options, or `None` with `--no-report`.
+    fn options(&self) -> Result<Option<ReportOptions>, String> {
+        if self.no_report {
+            return Ok(None);
+        }
+        let opts = ReportOptions {
+            animation: !self.no_animation,
+            gif_fps: self.gif_fps,
+            gif_width: self.gif_width,
+            ..ReportOptions::default()
+        };
+        opts.validate().map_err(|e| match e {
+            report::ReportError::InvalidOption { option, message } => {
+                format!("--{}: {message}", option.replace('_', "-"))
+            }
+            other => other.to_string(),
+        })?;
+        Ok(Some(opts))
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Fly one controller on a scene.
@@ -51,6 +91,8 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "quadnav-out")]
         out: PathBuf,
+        #[command(flatten)]
+        report: ReportArgs,
     },
     /// Fly several controllers on the same reference and compare them.
     Compare {
@@ -62,6 +104,8 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "quadnav-out")]
         out: PathBuf,
+        #[command(flatten)]
+        report: ReportArgs,
     },
     /// Plan the scene's reference with RRT-Connect, one or more trials.
     Plan {
@@ -73,6 +117,9 @@ enum Command {
         /// Print one JSON object per trial (keys seed, success, time_s, length_m, vertices).
         #[arg(long)]
         json: bool,
+        /// Draw the first trial's trees and path to FILE (.png or .svg).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
     },
     /// List the built-in scenes.
     Scenes,
@@ -111,6 +158,13 @@ fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>, String> {
 }
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, which turns a closed pipe (`quadnav plan office | head`) into a
+    // panic in println!; the default action ends the process quietly, as other tools do.
+    #[cfg(unix)]
+    // SAFETY: setting a signal disposition to SIG_DFL at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let quiet = cli.quiet;
     let result = match cli.command {
@@ -119,28 +173,33 @@ fn main() -> ExitCode {
             scene,
             controller,
             out,
+            report,
         }) => (|| {
             let kind: ControllerKind = controller
                 .parse()
                 .map_err(|e| format!("--controller: {e}"))?;
-            compare(&scene, vec![kind], &out, quiet).map(|_| ())
+            let opts = report.options()?;
+            compare_command(&scene, vec![kind], &out, opts.as_ref(), quiet)
         })(),
         Some(Command::Compare {
             scene,
             controllers,
             out,
+            report,
         }) => (|| {
             let kinds = match controllers {
                 Some(c) => parse_controllers(&c)?,
                 None => Vec::new(),
             };
-            compare(&scene, kinds, &out, quiet).map(|_| ())
+            let opts = report.options()?;
+            compare_command(&scene, kinds, &out, opts.as_ref(), quiet)
         })(),
         Some(Command::Plan {
             scene,
             trials,
             json,
-        }) => plan(&scene, trials, json, quiet),
+            plot,
+        }) => plan(&scene, trials, json, plot.as_deref(), quiet),
         Some(Command::Scenes) => {
             for (name, text) in scene::BUILTIN {
                 let desc = text
@@ -175,40 +234,106 @@ fn main() -> ExitCode {
 
 fn default_run(quiet: bool) -> Result<(), String> {
     let out = PathBuf::from("quadnav-out");
-    for (name, _) in scene::BUILTIN {
-        let args = SceneArgs {
-            scene: name.to_string(),
-            set: Vec::new(),
-            seed: None,
-        };
-        compare(&args, Vec::new(), &out, quiet)?;
+    let opts = ReportOptions::default();
+    let scenes = scene::BUILTIN
+        .iter()
+        .map(|(name, _)| {
+            load(&SceneArgs {
+                scene: name.to_string(),
+                set: Vec::new(),
+                seed: None,
+            })
+        })
+        .collect::<Result<Vec<Scene>, String>>()?;
+    let total = scenes.iter().map(|s| s.controllers.len() as u64).sum();
+    let progress = Progress::new(total, !quiet);
+    let mut reports = Vec::with_capacity(scenes.len());
+    for s in scenes {
+        if let Some(r) = compare(s, Vec::new(), &out, Some(&opts), quiet, &progress)? {
+            reports.push(r);
+        }
     }
+    let index = report::write_index(&out, &reports).map_err(|e| e.to_string())?;
+    progress.finish();
     if !quiet {
         println!("outputs written under {}", out.display());
+        println!("report: {}", index.display());
     }
     Ok(())
 }
 
-fn compare(
+/// `run` and `compare`: one scene, then the index of that scene.
+fn compare_command(
     args: &SceneArgs,
     kinds: Vec<ControllerKind>,
-    out: &std::path::Path,
+    out: &Path,
+    opts: Option<&ReportOptions>,
     quiet: bool,
-) -> Result<(Prepared, Vec<Flight>), String> {
+) -> Result<(), String> {
     let scene = load(args)?;
+    let n = if kinds.is_empty() {
+        scene.controllers.len()
+    } else {
+        kinds.len()
+    };
+    let progress = Progress::new(n as u64, !quiet);
+    let report = compare(scene, kinds, out, opts, quiet, &progress)?;
+    if let Some(r) = report {
+        let index =
+            report::write_index(out, std::slice::from_ref(&r)).map_err(|e| e.to_string())?;
+        progress.finish();
+        if !quiet {
+            println!("report: {}", index.display());
+        }
+    }
+    Ok(())
+}
+
+/// Plans `scene`, flies `kinds` (the scene's set when empty), writes the outputs and, with
+/// `opts`, the scene's report.
+fn compare(
+    scene: Scene,
+    kinds: Vec<ControllerKind>,
+    out: &Path,
+    opts: Option<&ReportOptions>,
+    quiet: bool,
+    progress: &Progress,
+) -> Result<Option<SceneReport>, String> {
     let kinds = if kinds.is_empty() {
         scene.controllers.clone()
     } else {
         kinds
     };
+    let name = scene.name.clone();
+    progress.set_message(format!("{name}: planning"));
     let prepared = prepare(scene).map_err(|e| e.to_string())?;
-    let flights: Vec<Flight> = kinds.iter().map(|k| prepared.fly(*k)).collect();
+    let flights: Vec<Flight> = kinds
+        .iter()
+        .map(|k| {
+            progress.set_message(format!("{name}/{}", k.name()));
+            let f = prepared.fly(*k);
+            progress.inc();
+            f
+        })
+        .collect();
     let dir = write_comparison(out, &prepared, &flights).map_err(|e| e.to_string())?;
+    let report = match opts {
+        Some(o) => {
+            progress.set_message(format!("{name}: report"));
+            Some(
+                report::write_scene_report(&dir, &prepared, &flights, o)
+                    .map_err(|e| e.to_string())?,
+            )
+        }
+        None => None,
+    };
     if !quiet {
-        print_table(&prepared, &flights);
-        println!("  written to {}", dir.display());
+        progress.suspend(|| {
+            print_table(&prepared, &flights);
+            println!("  written to {}", dir.display());
+        });
     }
-    Ok((prepared, flights))
+    Ok(report)
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -275,9 +400,18 @@ struct Trial {
     error: Option<String>,
 }
 
-fn plan(args: &SceneArgs, trials: u64, json: bool, quiet: bool) -> Result<(), String> {
+fn plan(
+    args: &SceneArgs,
+    trials: u64,
+    json: bool,
+    plot: Option<&Path>,
+    quiet: bool,
+) -> Result<(), String> {
     if trials == 0 {
         return Err("--trials: must be at least 1".into());
+    }
+    if let Some(file) = plot {
+        report::ImageFormat::for_still(file).map_err(|e| format!("--plot: {e}"))?;
     }
     let scene = load(args)?;
     let base = scene.planner.seed;
@@ -335,6 +469,17 @@ fn plan(args: &SceneArgs, trials: u64, json: bool, quiet: bool) -> Result<(), St
                     }
                 }
                 Err(e) => println!("seed {}: failed: {e}", cfg.seed),
+            }
+        }
+        if let (0, Some(file)) = (k, plot) {
+            match &res {
+                Ok(p) => {
+                    report::plot_plan(file, &scene, p).map_err(|e| format!("--plot: {e}"))?;
+                    if !quiet && !json {
+                        println!("plan drawn to {}", file.display());
+                    }
+                }
+                Err(e) => return Err(format!("--plot: seed {}: planning failed: {e}", cfg.seed)),
             }
         }
     }
