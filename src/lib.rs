@@ -7,6 +7,24 @@
 //! barrier function on the tracking error is logged and the sufficient safety conditions are
 //! checked ([`safety`]). Scenes are TOML files ([`scene`]); the three scenes of the thesis are
 //! built in.
+//!
+//! # Example
+//!
+//! Plan the office scene of the thesis and fly the velocity-scaled repulsive-force controller
+//! and the SE(3) controller on the same reference:
+//!
+//! ```
+//! use quadnav::{control::ControllerKind, experiment::prepare, scene};
+//!
+//! let scene = scene::load("office", &["planner.seed=3".to_string()])?;
+//! let prepared = prepare(scene)?; // RRT-Connect + constant-speed timing law (5.1)
+//! let vrf = prepared.fly(ControllerKind::Vrf).summary;
+//! let se3 = prepared.fly(ControllerKind::Se3).summary;
+//! assert_eq!(vrf.contacts, 0);
+//! assert!(vrf.reached_goal);
+//! assert!(se3.contacts > 0); // it grazes the door frames the reference wraps around
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![warn(missing_docs)]
 
 pub mod control;

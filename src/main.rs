@@ -5,7 +5,7 @@
 use clap::{Parser, Subcommand};
 use quadnav::control::ControllerKind;
 use quadnav::experiment::{prepare, Prepared};
-use quadnav::output::{to_json, write_comparison};
+use quadnav::output::write_comparison;
 use quadnav::planning::rrt_connect;
 use quadnav::report::{self, Progress, ReportOptions, SceneReport};
 use quadnav::scene::{self, Scene};
@@ -415,6 +415,9 @@ fn plan(
     }
     let scene = load(args)?;
     let base = scene.planner.seed;
+    let mut times = Vec::new();
+    let mut lengths = Vec::new();
+    let mut last_error = None;
     for k in 0..trials {
         let mut cfg = scene.planner.clone();
         cfg.seed = base.wrapping_add(k);
@@ -447,6 +450,13 @@ fn plan(
                 error: Some(e.to_string()),
             },
         };
+        match &res {
+            Ok(p) => {
+                times.push(p.time_s);
+                lengths.push(p.length_m);
+            }
+            Err(e) => last_error = Some(format!("seed {}: {e}", cfg.seed)),
+        }
         if json {
             println!("{}", serde_json::to_string(&trial).unwrap_or_default());
         } else if !quiet {
@@ -483,6 +493,30 @@ fn plan(
             }
         }
     }
-    let _ = to_json::<()>;
+    if times.is_empty() {
+        return Err(format!(
+            "planning failed in all {trials} trial(s); last: {}",
+            last_error.unwrap_or_default()
+        ));
+    }
+    if trials > 1 && !quiet && !json {
+        println!(
+            "{}/{trials} trials found a path; median planning time {:.2} ms, median length {:.2} m",
+            times.len(),
+            median(&mut times) * 1e3,
+            median(&mut lengths)
+        );
+    }
     Ok(())
+}
+
+/// Median of a non-empty slice (sorts it).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }

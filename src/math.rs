@@ -30,6 +30,17 @@ pub fn vee(m: Mat3) -> Vec3 {
 }
 
 /// Rotation matrix `R = Rz(ψ) Ry(θ) Rx(φ)` from roll `φ`, pitch `θ`, yaw `ψ` (rad).
+///
+/// # Example
+///
+/// ```
+/// use quadnav::math::{rotation_from_rpy, rpy_from_rotation, Vec3};
+///
+/// // Pitching nose down (positive θ) tilts the thrust axis towards +x.
+/// let r = rotation_from_rpy(0.0, 0.3, 0.0);
+/// assert!((r * Vec3::Z).x > 0.0);
+/// assert!((rpy_from_rotation(&r) - Vec3::new(0.0, 0.3, 0.0)).length() < 1e-12);
+/// ```
 pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
     Mat3::from_rotation_z(yaw) * Mat3::from_rotation_y(pitch) * Mat3::from_rotation_x(roll)
 }

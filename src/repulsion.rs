@@ -65,6 +65,23 @@ pub fn approach_scale(
 
 /// Total repulsive force f_r (N) on a vehicle moving with `velocity` (m/s) from the sensed
 /// obstacles: eq. (5.4) (sum of (5.3)) or eq. (6.1) (approach-scaled sum of (5.6)).
+///
+/// # Example
+///
+/// ```
+/// use quadnav::math::Vec3;
+/// use quadnav::repulsion::{total_force, RepulsionKind, RepulsionParams};
+/// use quadnav::world::SensedObstacle;
+///
+/// let p = RepulsionParams { k_r: 6.0, eta0: 1.0, k_m: 1.0, min_distance: 0.02 };
+/// // A wall 0.5 m away on the −x side (its outward gradient is +x).
+/// let wall = [SensedObstacle { index: 0, distance: 0.5, gradient: Vec3::X, velocity: Vec3::ZERO }];
+/// let vrf = RepulsionKind::VelocityScaled;
+/// // Flying along the wall: no force. Approaching it at 1 m/s: pushed away.
+/// assert_eq!(total_force(vrf, &p, Vec3::Y, &wall), Vec3::ZERO);
+/// let f = total_force(vrf, &p, -Vec3::X, &wall);
+/// assert!((f - Vec3::new(6.0 * 0.25 * 2.0, 0.0, 0.0)).length() < 1e-12);
+/// ```
 pub fn total_force(
     kind: RepulsionKind,
     p: &RepulsionParams,

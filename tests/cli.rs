@@ -188,6 +188,10 @@ fn bad_input_gets_an_error_naming_what_is_wrong_and_no_panic() {
         (&["plan", "broken.toml"], "broken.toml"),
         (&["plan", "office", "--trials", "0"], "trials"),
         (
+            &["plan", "office", "--set", "planner.max_iterations=1"],
+            "planning failed",
+        ),
+        (
             &[
                 "run",
                 "office",

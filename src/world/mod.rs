@@ -84,6 +84,24 @@ impl Obstacle {
     /// Signed distance η (m) and outward gradient ∇η from point `p` at time `t` (s).
     ///
     /// The union's distance is the minimum over its parts: exact outside, negative inside.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use quadnav::math::Vec3;
+    /// use quadnav::world::{Motion, Obstacle, Primitive};
+    ///
+    /// let post = Obstacle::new(
+    ///     "post",
+    ///     vec![Primitive::Cylinder { center: Vec3::new(0.0, 0.0, 1.0), radius: 0.2, half_height: 1.0 }],
+    ///     true,
+    ///     Motion::Static,
+    /// );
+    /// let d = post.signed_distance(Vec3::new(1.0, 0.0, 1.0), 0.0);
+    /// assert!((d.distance - 0.8).abs() < 1e-12);
+    /// assert_eq!(d.gradient, Vec3::X);
+    /// assert!(post.signed_distance(Vec3::new(0.1, 0.0, 1.0), 0.0).distance < 0.0);
+    /// ```
     pub fn signed_distance(&self, p: Vec3, t: f64) -> SignedDistance {
         self.signed_distance_at(p, self.motion.displacement(t), f64::INFINITY)
     }
