@@ -174,7 +174,7 @@ fn distance_is_negative_inside_and_exact_at_known_points() {
     for (name, ob) in shapes() {
         let (lo, hi) = ob.aabb();
         let _ = (lo, hi);
-        let c = ob.parts[0].center();
+        let c = ob.parts()[0].center();
         assert!(
             ob.signed_distance(c, 0.0).distance < 0.0,
             "{name}: centre of a part must be inside"

@@ -48,7 +48,7 @@ fn office_has_eight_walls_six_furnishings_and_starts_on_the_floor_under_a_table(
         .iter()
         .find(|o| o.name == "table")
         .unwrap();
-    let above = table.parts.iter().any(|p| {
+    let above = table.parts().iter().any(|p| {
         p.signed_distance(s.start + Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO)
             .distance
             > 0.0

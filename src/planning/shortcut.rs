@@ -66,11 +66,19 @@ fn relax<C: ClearanceQuery + ?Sized>(
     sweeps: usize,
 ) {
     let n = p.len();
+    // A point whose neighbourhood did not change since its last try would fail again: only
+    // points next to a moved point are retried.
+    let mut dirty = vec![true; n];
+    let mut next_dirty = vec![false; n];
     for _ in 0..sweeps {
         let mut moved = 0.0;
+        next_dirty.fill(false);
         for i in 1..n.saturating_sub(1) {
+            if !(dirty[i - 1] || dirty[i] || dirty[i + 1]) {
+                continue;
+            }
             let d = (p[i - 1] + p[i + 1]) * 0.5 - p[i];
-            if d.length() < 1e-5 {
+            if d.length() < 5e-4 {
                 continue;
             }
             for frac in [1.0, 0.5, 0.25] {
@@ -80,11 +88,13 @@ fn relax<C: ClearanceQuery + ?Sized>(
                 {
                     p[i] = q;
                     moved += d.length() * frac;
+                    next_dirty[i] = true;
                     break;
                 }
             }
         }
-        if moved < 1e-5 {
+        std::mem::swap(&mut dirty, &mut next_dirty);
+        if moved < 5e-4 {
             break;
         }
     }

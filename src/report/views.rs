@@ -168,7 +168,7 @@ pub(crate) fn draw_footprint<DB: DrawingBackend>(
     fade: f64,
 ) -> DrawResult {
     let colour = if ob.known { KNOWN } else { UNKNOWN };
-    for part in &ob.parts {
+    for part in ob.parts() {
         let poly = footprint(part, d);
         let alpha = (0.12 + 0.6 * height(part) / z_span.max(1e-6)).clamp(0.12, 0.72) * fade;
         let mut outline = poly.clone();
@@ -745,7 +745,7 @@ impl Drawing for View3d<'_> {
             } else {
                 Vec3::ZERO
             };
-            for part in &ob.parts {
+            for part in ob.parts() {
                 let alpha = if matches!(part, Primitive::Sphere { .. }) {
                     0.08
                 } else {

@@ -166,7 +166,12 @@ pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Fligh
     let mut state = State::at_rest(reference.start(), start_ref.yaw);
     let mut log = Vec::with_capacity(n_ctrl + 1);
     let mut sensed: Vec<SensedObstacle> = Vec::with_capacity(mission.world.obstacles.len());
-    let n_parts = mission.world.obstacles.iter().map(|o| o.parts.len()).sum();
+    let n_parts = mission
+        .world
+        .obstacles
+        .iter()
+        .map(|o| o.parts().len())
+        .sum();
     let mut scratch = Vec::with_capacity(n_parts);
     let mut acc = summary::Accumulator::new(mission, controller.name());
     let mut airborne = false;

@@ -19,8 +19,10 @@ use crate::planning::{ClearanceQuery, Reference};
 pub struct Obstacle {
     /// Name from the scene file (used in logs and errors).
     pub name: String,
-    /// Geometry at rest (m).
-    pub parts: Vec<Primitive>,
+    /// Geometry at rest (m); read it with [`Obstacle::parts`].
+    parts: Vec<Primitive>,
+    /// Per part: axis-aligned box at rest (m) and `(cos, sin)` of the yaw, for the queries.
+    cache: Vec<PartCache>,
     /// Whether the planner knows about it (unknown obstacles are only sensed online).
     pub known: bool,
     /// How it moves.
@@ -50,9 +52,26 @@ impl Obstacle {
             .iter()
             .map(|p| (p.center() - center).length() + p.bounding_radius())
             .fold(0.0, f64::max);
+        let cache = parts
+            .iter()
+            .map(|p| {
+                let (lo, hi) = p.aabb();
+                let yaw = match *p {
+                    Primitive::Cuboid { yaw, .. } => yaw,
+                    _ => 0.0,
+                };
+                let (s, c) = yaw.sin_cos();
+                PartCache {
+                    lo,
+                    hi,
+                    cos_sin: (c, s),
+                }
+            })
+            .collect();
         Obstacle {
             name: name.into(),
             parts,
+            cache,
             known,
             motion,
             bound_center: center,
@@ -60,15 +79,24 @@ impl Obstacle {
         }
     }
 
+    /// The convex primitives the obstacle is the union of, at rest (m).
+    pub fn parts(&self) -> &[Primitive] {
+        &self.parts
+    }
+
     /// Axis-aligned bounding box `(min, max)` at rest (m).
     pub fn aabb(&self) -> (Vec3, Vec3) {
         let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
-        for p in &self.parts {
-            let (a, b) = p.aabb();
-            lo = lo.min(a);
-            hi = hi.max(b);
+        for c in &self.cache {
+            lo = lo.min(c.lo);
+            hi = hi.max(c.hi);
         }
         (lo, hi)
+    }
+
+    /// Signed distance of part `j` from `p`, the obstacle displaced by `offset` (m).
+    fn part_distance(&self, j: usize, p: Vec3, offset: Vec3) -> SignedDistance {
+        self.parts[j].signed_distance_rotated(p, offset, self.cache[j].cos_sin)
     }
 
     /// Centre of the enclosing sphere at time `t` (s), m.
@@ -107,28 +135,28 @@ impl Obstacle {
     }
 
     /// As [`Obstacle::signed_distance`] with the displacement given (m); parts whose bounding
-    /// sphere is farther than `cutoff` (m) are skipped, so the result is exact whenever it is
-    /// below `cutoff` and is otherwise a value above `cutoff`.
+    /// box is farther than `cutoff` (m), or than the best part so far, are skipped, so the
+    /// result is exact whenever it is below `cutoff` and is otherwise a value above `cutoff`.
     fn signed_distance_at(&self, p: Vec3, offset: Vec3, cutoff: f64) -> SignedDistance {
+        let q = p - offset;
         let mut best = SignedDistance {
             distance: f64::INFINITY,
             gradient: Vec3::Z,
         };
-        // Smallest lower bound among skipped parts: returned when every part was skipped.
-        let mut skipped = best;
-        for part in &self.parts {
-            let away = p - part.center() - offset;
-            let lower = away.length() - part.bounding_radius();
-            if lower > best.distance.min(cutoff) {
-                if lower < skipped.distance {
-                    skipped = SignedDistance {
-                        distance: lower,
-                        gradient: away.normalize_or(Vec3::Z),
-                    };
+        // Nearest bounding box among skipped parts (squared distance, offset from it): returned
+        // as a lower bound when every part was skipped.
+        let mut skipped = (f64::INFINITY, Vec3::Z);
+        for (j, c) in self.cache.iter().enumerate() {
+            let away = q - q.clamp(c.lo, c.hi);
+            let d2 = away.length_squared();
+            let limit = best.distance.min(cutoff);
+            if d2 > 0.0 && (limit <= 0.0 || d2 >= limit * limit) {
+                if d2 < skipped.0 {
+                    skipped = (d2, away);
                 }
                 continue;
             }
-            let d = part.signed_distance(p, offset);
+            let d = self.part_distance(j, p, offset);
             if d.distance < best.distance {
                 best = d;
             }
@@ -136,9 +164,20 @@ impl Obstacle {
         if best.distance.is_finite() {
             best
         } else {
-            skipped
+            SignedDistance {
+                distance: skipped.0.sqrt(),
+                gradient: skipped.1.normalize_or(Vec3::Z),
+            }
         }
     }
+}
+
+/// What [`Obstacle`] precomputes per part.
+#[derive(Clone, Copy, Debug)]
+struct PartCache {
+    lo: Vec3,
+    hi: Vec3,
+    cos_sin: (f64, f64),
 }
 
 /// An obstacle as the vehicle senses it at one instant (from its centre).
@@ -231,10 +270,10 @@ impl World {
             if lower >= best.distance {
                 continue;
             }
-            for part in &ob.parts {
+            for (j, part) in ob.parts.iter().enumerate() {
                 // The centre's distance minus the body's circumradius bounds the box distance
                 // from below; the exact query runs only where it can improve the minimum.
-                let centre_d = part.signed_distance(pos, offset).distance;
+                let centre_d = ob.part_distance(j, pos, offset).distance;
                 if centre_d - body_radius >= best.distance {
                     continue;
                 }
@@ -278,8 +317,8 @@ impl World {
                 distance: f64::INFINITY,
                 gradient: Vec3::Z,
             };
-            for (j, part) in ob.parts.iter().enumerate() {
-                let d = part.signed_distance(pos, offset);
+            for j in 0..ob.parts.len() {
+                let d = ob.part_distance(j, pos, offset);
                 if d.distance < nearest.distance {
                     nearest = d;
                 }

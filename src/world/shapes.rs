@@ -105,9 +105,24 @@ impl Primitive {
     /// Signed distance and outward gradient from point `p` (m), the primitive displaced by
     /// `offset` (m). Exact for all three primitives.
     pub fn signed_distance(&self, p: Vec3, offset: Vec3) -> SignedDistance {
+        let yaw = match *self {
+            Primitive::Cuboid { yaw, .. } => yaw,
+            _ => 0.0,
+        };
+        let (s, c) = yaw.sin_cos();
+        self.signed_distance_rotated(p, offset, (c, s))
+    }
+
+    /// [`Primitive::signed_distance`] with `(cos, sin)` of a cuboid's yaw given, so that the
+    /// world's queries do not recompute them (ignored by the other primitives).
+    pub(crate) fn signed_distance_rotated(
+        &self,
+        p: Vec3,
+        offset: Vec3,
+        (c, s): (f64, f64),
+    ) -> SignedDistance {
         match *self {
-            Primitive::Cuboid { center, half, yaw } => {
-                let (s, c) = yaw.sin_cos();
+            Primitive::Cuboid { center, half, .. } => {
                 let d = p - center - offset;
                 // World → box frame: rotate by -yaw.
                 let q = Vec3::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z);
