@@ -10,7 +10,6 @@ use super::render::{
     ctrl_rgb, ensure_font, stroke, tick_label, DrawResult, OrMsg, CONTACT, DISTURBANCE, FONT, GRID,
     KNOWN, MARK, PATH, TITLE_H, UNKNOWN,
 };
-use super::render::{goal_element, start_element};
 use super::views::{draw_footprint, t_end, xy_range, MapChart, MapLayout};
 use super::{ReportError, ReportOptions};
 use crate::experiment::Prepared;
@@ -119,12 +118,7 @@ fn draw_background<DB: DrawingBackend>(
         .msg()?;
     let s = prepared.reference.start();
     let g = prepared.reference.goal();
-    chart
-        .draw_series(std::iter::once(start_element!((s.x, s.y))))
-        .msg()?;
-    chart
-        .draw_series(std::iter::once(goal_element!((g.x, g.y))))
-        .msg()?;
+    super::views::draw_start_goal(&mut chart, (s.x, s.y), (g.x, g.y))?;
     Ok(())
 }
 

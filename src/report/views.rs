@@ -23,6 +23,30 @@ use plotters::prelude::*;
 pub(crate) type MapChart<'a, DB> =
     ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
+/// Draws the start and goal markers at data coordinates `start` and `goal` (m).
+pub(crate) fn draw_start_goal<DB: DrawingBackend>(
+    chart: &mut MapChart<'_, DB>,
+    start: (f64, f64),
+    goal: (f64, f64),
+) -> DrawResult {
+    chart
+        .draw_series(std::iter::once(start_element!(start)))
+        .msg()?;
+    chart
+        .draw_series(std::iter::once(goal_element!(goal)))
+        .msg()?;
+    Ok(())
+}
+
+/// Appends the legend entries of the start, goal and (when there are any) contact markers.
+fn push_marker_entries(entries: &mut Vec<(String, Glyph)>, contacts: bool) {
+    entries.push(("start".into(), Glyph::Start));
+    entries.push(("goal".into(), Glyph::Goal));
+    if contacts {
+        entries.push(("contact start".into(), Glyph::Contact));
+    }
+}
+
 /// Canvas size and data ranges of a to-scale map: one metre is the same number of pixels on
 /// both axes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -338,12 +362,7 @@ impl Drawing for TopView<'_> {
         }
         let s = p.reference.start();
         let g = p.reference.goal();
-        chart
-            .draw_series(std::iter::once(start_element!((s.x, s.y))))
-            .msg()?;
-        chart
-            .draw_series(std::iter::once(goal_element!((g.x, g.y))))
-            .msg()?;
+        draw_start_goal(&mut chart, (s.x, s.y), (g.x, g.y))?;
         let mut n_contacts = 0;
         for f in self.flights {
             let marks = contact_starts(&f.log);
@@ -364,11 +383,7 @@ impl Drawing for TopView<'_> {
         if has_moving {
             entries.push(("moving obstacle track".into(), Glyph::Dashed(UNKNOWN)));
         }
-        entries.push(("start".into(), Glyph::Start));
-        entries.push(("goal".into(), Glyph::Goal));
-        if n_contacts > 0 {
-            entries.push(("contact start".into(), Glyph::Contact));
-        }
+        push_marker_entries(&mut entries, n_contacts > 0);
         draw_legend(&legend, &entries)
     }
 }
@@ -586,12 +601,7 @@ impl Drawing for SideView<'_> {
                 ))
                 .msg()?;
         }
-        chart
-            .draw_series(std::iter::once(start_element!((0.0, r.start().z))))
-            .msg()?;
-        chart
-            .draw_series(std::iter::once(goal_element!((r.length(), r.goal().z))))
-            .msg()?;
+        draw_start_goal(&mut chart, (0.0, r.start().z), (r.length(), r.goal().z))?;
         for f in self.flights {
             let marks = contact_starts(&f.log);
             n_contacts += marks.len();
@@ -605,11 +615,7 @@ impl Drawing for SideView<'_> {
         if has_unknown {
             entries.push(("unknown, section".into(), Glyph::Fill(UNKNOWN_SECTION, 1.0)));
         }
-        entries.push(("start".into(), Glyph::Start));
-        entries.push(("goal".into(), Glyph::Goal));
-        if n_contacts > 0 {
-            entries.push(("contact start".into(), Glyph::Contact));
-        }
+        push_marker_entries(&mut entries, n_contacts > 0);
         draw_legend(&legend, &entries)
     }
 }
@@ -815,11 +821,7 @@ impl Drawing for View3d<'_> {
         if scene.world.obstacles.iter().any(|o| o.motion.is_moving()) {
             entries.push(("moving obstacle track".into(), Glyph::Line(UNKNOWN, 2)));
         }
-        entries.push(("start".into(), Glyph::Start));
-        entries.push(("goal".into(), Glyph::Goal));
-        if n_contacts > 0 {
-            entries.push(("contact start".into(), Glyph::Contact));
-        }
+        push_marker_entries(&mut entries, n_contacts > 0);
         draw_legend(&legend, &entries)
     }
 }
@@ -917,12 +919,7 @@ impl Drawing for PlanView<'_> {
                     .map(|v| Circle::new((v.x, v.y), 3, PATH.filled())),
             )
             .msg()?;
-        chart
-            .draw_series(std::iter::once(start_element!((start.x, start.y))))
-            .msg()?;
-        chart
-            .draw_series(std::iter::once(goal_element!((goal.x, goal.y))))
-            .msg()?;
+        draw_start_goal(&mut chart, (start.x, start.y), (goal.x, goal.y))?;
         let mut entries = vec![
             (
                 format!("start tree ({})", ta.len()),
