@@ -50,7 +50,8 @@ pub struct Summary {
     pub ground_contacts: usize,
     /// Total time touching the ground after take-off (s).
     pub ground_contact_time_s: f64,
-    /// Smallest η_min over the run (m); negative is a penetration depth.
+    /// Smallest η_min over the run (m); negative is a penetration depth. Infinite (`null` in
+    /// JSON) in a world without obstacles.
     pub min_eta_min_m: f64,
     /// RMS of the tracking error ‖r_r − r‖ over the run (m).
     pub rms_tracking_error_m: f64,
@@ -202,9 +203,6 @@ impl Accumulator {
         s.final_goal_distance_m = (state.position - goal).length();
         s.flight_time_s = self.last_t;
         s.reached_goal = !s.diverged && s.final_goal_distance_m <= self.goal_tol;
-        if !s.min_eta_min_m.is_finite() {
-            s.min_eta_min_m = f64::MAX;
-        }
         s.outcome = if s.diverged {
             Outcome::Diverged
         } else if !s.reached_goal {

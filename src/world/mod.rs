@@ -258,35 +258,12 @@ impl World {
 
     /// η_min: distance (m) from a body box (half extents `half`, m) at position `pos` (m) with
     /// attitude `rot` to the nearest obstacle at time `t` (s); negative when overlapping.
+    ///
+    /// A convenience over [`World::query`] (which the closed loop uses with reused buffers).
     pub fn body_distance(&self, pos: Vec3, rot: Quat, half: Vec3, t: f64) -> BodyDistance {
-        let body_radius = half.length();
-        let mut best = BodyDistance {
-            distance: f64::INFINITY,
-            obstacle: None,
-        };
-        for (i, ob) in self.obstacles.iter().enumerate() {
-            let offset = ob.motion.displacement(t);
-            let lower = (pos - ob.bound_center - offset).length() - ob.bound_radius - body_radius;
-            if lower >= best.distance {
-                continue;
-            }
-            for (j, part) in ob.parts.iter().enumerate() {
-                // The centre's distance minus the body's circumradius bounds the box distance
-                // from below; the exact query runs only where it can improve the minimum.
-                let centre_d = ob.part_distance(j, pos, offset).distance;
-                if centre_d - body_radius >= best.distance {
-                    continue;
-                }
-                let d = part.box_distance(offset, half, pos, rot);
-                if d < best.distance {
-                    best = BodyDistance {
-                        distance: d,
-                        obstacle: Some(i),
-                    };
-                }
-            }
-        }
-        best
+        let mut sensed = Vec::new();
+        let mut scratch = Vec::new();
+        self.query(pos, rot, half, t, 0.0, &mut sensed, &mut scratch)
     }
 
     /// The per-step query of the closed loop, in one pass over the obstacles: fills `sensed`
