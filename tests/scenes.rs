@@ -459,3 +459,25 @@ fn planned_paths_keep_the_margin_when_rechecked_at_1_mm_for_seeds_1_to_20() {
         }
     }
 }
+
+#[test]
+fn the_plan_records_which_tree_edges_belong_to_the_start_tree() {
+    for seed in 1..=5 {
+        let p = prepared("office", seed).plan;
+        let (a, b) = p.tree_edges.split_at(p.start_tree_edges);
+        // Two trees of n_a and n_b vertices have n_a − 1 and n_b − 1 edges.
+        assert_eq!(p.tree_edges.len(), p.vertices - 2);
+        let s = scene::load("office", &[]).unwrap();
+        assert!(!a.is_empty() && !b.is_empty());
+        assert_eq!(a[0].0, s.start, "the start tree grows from the start");
+        assert_eq!(b[0].0, s.goal, "the goal tree grows from the goal");
+        // Every edge's parent is a vertex already in its own tree.
+        for tree in [a, b] {
+            let mut vertices = vec![tree[0].0];
+            for (parent, child) in tree {
+                assert!(vertices.contains(parent));
+                vertices.push(*child);
+            }
+        }
+    }
+}

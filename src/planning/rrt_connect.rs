@@ -178,8 +178,10 @@ pub struct Plan {
     pub length_m: f64,
     /// Seed the sampler was started from.
     pub seed: u64,
-    /// Every edge `(parent, child)` (m) of both trees, for plotting.
+    /// Every edge `(parent, child)` (m) of both trees, for plotting: the start tree's first.
     pub tree_edges: Vec<(Vec3, Vec3)>,
+    /// How many of `tree_edges` belong to the start tree (the rest are the goal tree's).
+    pub start_tree_edges: usize,
 }
 
 /// Whether `p` (m) is a valid configuration: inside `bounds` and with clearance >= `margin` (m).
@@ -551,6 +553,7 @@ pub fn rrt_connect<C: ClearanceQuery + ?Sized>(
                 };
                 let mut tree_edges = Vec::with_capacity(trees[0].len() + trees[1].len());
                 trees[0].push_edges(&mut tree_edges);
+                let start_tree_edges = tree_edges.len();
                 trees[1].push_edges(&mut tree_edges);
                 return Ok(Plan {
                     length_m: path_length(&path),
@@ -561,6 +564,7 @@ pub fn rrt_connect<C: ClearanceQuery + ?Sized>(
                     time_s: t0.elapsed().as_secs_f64(),
                     seed: cfg.seed,
                     tree_edges,
+                    start_tree_edges,
                 });
             }
         }

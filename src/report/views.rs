@@ -842,25 +842,8 @@ pub(crate) struct PlanView<'a> {
     pub layout: MapLayout,
 }
 
-/// A tree edge (parent, child) (m).
-type Edge = (Vec3, Vec3);
-
 /// Splits the tree edges into (start tree, goal tree).
 ///
-/// [`Plan::tree_edges`] lists the start tree's edges first, then the goal tree's, each tree's
-/// in the order its vertices were added, so the goal tree's part starts at the first edge
-/// leaving the goal root (the start tree cannot have an edge leaving the goal: a start-tree
-/// vertex on the goal can only be the last one added, which ends the search).
-fn split_trees(edges: &[Edge], goal: Vec3) -> (&[Edge], &[Edge]) {
-    let k = edges
-        .iter()
-        .position(|(parent, _)| {
-            parent.to_array().map(f64::to_bits) == goal.to_array().map(f64::to_bits)
-        })
-        .unwrap_or(edges.len());
-    edges.split_at(k)
-}
-
 impl PlanView<'_> {
     /// The layout of a `width` px plan view of `scene`.
     pub(crate) fn layout(scene: &Scene, width: u32) -> MapLayout {
@@ -892,7 +875,7 @@ impl Drawing for PlanView<'_> {
         }
         let start = plan.path.first().copied().unwrap_or(scene.start);
         let goal = plan.path.last().copied().unwrap_or(scene.goal);
-        let (ta, tb) = split_trees(&plan.tree_edges, goal);
+        let (ta, tb) = plan.tree_edges.split_at(plan.start_tree_edges);
         for (edges, colour) in [(ta, TREE_START), (tb, TREE_GOAL)] {
             chart
                 .draw_series(edges.iter().map(|(a, b)| {
