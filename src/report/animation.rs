@@ -93,16 +93,8 @@ fn draw_background<DB: DrawingBackend>(
         .bold_line_style(GRID)
         .draw()
         .msg()?;
-    let scene = &prepared.scene;
-    let z_span = scene.bounds.max.z - scene.bounds.min.z;
-    for ob in scene
-        .world
-        .obstacles
-        .iter()
-        .filter(|o| !o.motion.is_moving())
-    {
-        draw_footprint(&mut chart, ob, crate::math::Vec3::ZERO, z_span, 1.0)?;
-    }
+    // The static obstacles are drawn once, into the background; the moving ones per frame.
+    draw_obstacles(&mut chart, prepared, false, 0.0)?;
     chart
         .draw_series(std::iter::once(DashedPathElement::new(
             prepared
@@ -188,15 +180,7 @@ fn draw_dynamic<DB: DrawingBackend>(
     .msg()?;
     let mut chart = frame_chart(&body, layout)?;
     let scene = &prepared.scene;
-    let z_span = scene.bounds.max.z - scene.bounds.min.z;
-    for ob in scene
-        .world
-        .obstacles
-        .iter()
-        .filter(|o| o.motion.is_moving())
-    {
-        draw_footprint(&mut chart, ob, ob.motion.displacement(t), z_span, 1.0)?;
-    }
+    draw_obstacles(&mut chart, prepared, true, t)?;
     // Vehicle radius to scale: half the body diagonal in x–y.
     let half = scene.vehicle.body_half();
     let r_m = (half.x * half.x + half.y * half.y).sqrt();
@@ -473,4 +457,24 @@ mod tests {
         b[(w + 1) * 3] = 9;
         assert_eq!(changed_rect(&a, &b, w, h), Some((1, 1, 4, 3)));
     }
+}
+
+/// Footprints of the static (`moving` false) or the moving obstacles at time `t` (s).
+fn draw_obstacles<DB: DrawingBackend>(
+    chart: &mut MapChart<'_, DB>,
+    prepared: &Prepared,
+    moving: bool,
+    t: f64,
+) -> DrawResult {
+    let scene = &prepared.scene;
+    let z_span = scene.bounds.max.z - scene.bounds.min.z;
+    for ob in scene
+        .world
+        .obstacles
+        .iter()
+        .filter(|o| o.motion.is_moving() == moving)
+    {
+        draw_footprint(chart, ob, ob.motion.displacement(t), z_span, 1.0)?;
+    }
+    Ok(())
 }
