@@ -421,6 +421,26 @@ pub(crate) fn write_animation(
     })
 }
 
+/// Footprints of the static (`moving` false) or the moving obstacles at time `t` (s).
+fn draw_obstacles<DB: DrawingBackend>(
+    chart: &mut MapChart<'_, DB>,
+    prepared: &Prepared,
+    moving: bool,
+    t: f64,
+) -> DrawResult {
+    let scene = &prepared.scene;
+    let z_span = scene.bounds.max.z - scene.bounds.min.z;
+    for ob in scene
+        .world
+        .obstacles
+        .iter()
+        .filter(|o| o.motion.is_moving() == moving)
+    {
+        draw_footprint(chart, ob, ob.motion.displacement(t), z_span, 1.0)?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -457,24 +477,4 @@ mod tests {
         b[(w + 1) * 3] = 9;
         assert_eq!(changed_rect(&a, &b, w, h), Some((1, 1, 4, 3)));
     }
-}
-
-/// Footprints of the static (`moving` false) or the moving obstacles at time `t` (s).
-fn draw_obstacles<DB: DrawingBackend>(
-    chart: &mut MapChart<'_, DB>,
-    prepared: &Prepared,
-    moving: bool,
-    t: f64,
-) -> DrawResult {
-    let scene = &prepared.scene;
-    let z_span = scene.bounds.max.z - scene.bounds.min.z;
-    for ob in scene
-        .world
-        .obstacles
-        .iter()
-        .filter(|o| o.motion.is_moving() == moving)
-    {
-        draw_footprint(chart, ob, ob.motion.displacement(t), z_span, 1.0)?;
-    }
-    Ok(())
 }
