@@ -3,7 +3,9 @@
 //! law (5.9), and the direction of the repulsion.
 
 use quadnav::control::attitude::force_to_attitude;
-use quadnav::control::{ControlConfig, ControlError, ControlInput, ControllerKind, Coupling};
+use quadnav::control::{
+    ControlConfig, ControlError, ControlInput, ControllerKind, Coupling, Se3AttitudeLaw,
+};
 use quadnav::math::{Vec3, GRAVITY};
 use quadnav::planning::{RefPoint, Reference};
 use quadnav::sim::{simulate, Disturbance, Flight, Mission, SimConfig};
@@ -187,8 +189,21 @@ fn pd_se3_and_imp_fly_almost_the_same_path_far_from_obstacles() {
     ];
     let length: f64 = path.windows(2).map(|w| w[0].distance(w[1])).sum();
     let pd = mission_fly(&world, &path, length / 0.9, &[], ControllerKind::Pd, &cfg);
-    let se3 = mission_fly(&world, &path, length / 0.9, &[], ControllerKind::Se3, &cfg);
     let imp = mission_fly(&world, &path, length / 0.9, &[], ControllerKind::Imp, &cfg);
+    // se3 with ω_d = ω̇_d = 0, whose attitude loop lags R_d like the attitude PD of pd and imp
+    let mut simplified = cfg.clone();
+    simplified.se3.attitude_law = Se3AttitudeLaw::Simplified;
+    let se3 = mission_fly(
+        &world,
+        &path,
+        length / 0.9,
+        &[],
+        ControllerKind::Se3,
+        &simplified,
+    );
+    // and with the full law of eq. (3.10) (the default), whose feed-forward of ω_d, ω̇_d
+    // changes the corner transients
+    let se3_full = mission_fly(&world, &path, length / 0.9, &[], ControllerKind::Se3, &cfg);
     // THEN the three flown paths stay within 4 cm of each other at all times (measured 3.1 cm),
     // while each deviates from the reference by over 0.2 m at the corners: the difference
     // between the controllers is a small fraction of the tracking error they share
@@ -202,6 +217,14 @@ fn pd_se3_and_imp_fly_almost_the_same_path_far_from_obstacles() {
     assert!(
         pd.summary.max_tracking_error_m > 0.2,
         "{}",
+        pd.summary.max_tracking_error_m
+    );
+    // The full law differs more at the corners (measured 8.8 cm), still a small fraction of
+    // the tracking error they share.
+    let full_gap = max_gap(&pd, &se3_full).max(max_gap(&se3, &se3_full));
+    assert!(
+        full_gap < 0.4 * pd.summary.max_tracking_error_m,
+        "se3 (full law) {full_gap:.4} m from pd / simplified se3, corner error {:.3} m",
         pd.summary.max_tracking_error_m
     );
     // pd and imp share the attitude layer: with K_v/M_v = k_p/m they coincide exactly.

@@ -112,6 +112,22 @@ pub struct Se3Gains {
     pub k_r: [f64; 3],
     /// Angular-velocity gain k_ω per body axis (N·m·s/rad).
     pub k_omega: [f64; 3],
+    /// Which attitude law of eq. (3.10): `full` (default, the thesis's: e_ω = ω − RᵀR_d ω_d and
+    /// the feed-forward −I(S(ω)RᵀR_d ω_d − RᵀR_d ω̇_d), with ω_d, ω̇_d from the time derivatives
+    /// of R_d) or `simplified` (ω_d = ω̇_d = 0, as RotorPy's SE3Control).
+    pub attitude_law: Se3AttitudeLaw,
+}
+
+/// The attitude law of the SE(3) controller, eq. (3.10).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Se3AttitudeLaw {
+    /// Eq. (3.10) as printed: ω_d and ω̇_d of the desired attitude R_d(t), which follows the
+    /// position and velocity errors through F.
+    #[default]
+    Full,
+    /// ω_d = ω̇_d = 0: e_ω = ω and no feed-forward (RotorPy's SE3Control).
+    Simplified,
 }
 
 impl Default for Se3Gains {
@@ -121,6 +137,7 @@ impl Default for Se3Gains {
             kd: [M * TWO_ZETA_WN; 3],
             k_r: att_kp(),
             k_omega: att_kd(),
+            attitude_law: Se3AttitudeLaw::Full,
         }
     }
 }

@@ -19,7 +19,7 @@ pub mod impedance;
 pub mod pd;
 pub mod se3;
 
-pub use config::{ControlConfig, Coupling};
+pub use config::{ControlConfig, Coupling, Se3AttitudeLaw};
 
 use crate::math::Vec3;
 use crate::planning::RefPoint;

@@ -3,17 +3,30 @@
 //! SE(3)", CDC 2010), in the z-up frame.
 
 use super::attitude::limit_tilt;
+use super::config::Se3AttitudeLaw;
 use super::{
     check_command, check_input, Command, ControlConfig, ControlError, ControlInput, Controller,
 };
 use crate::math::{vee, Mat3, Vec3, E3, GRAVITY};
 use crate::vehicle::VehicleParams;
 
+/// Time step (s) of the central differences that give ω_d and ω̇_d from R_d(t ± h).
+const H: f64 = 1e-3;
+
 /// SE(3) controller: `F = −k_p (r − r_d) − k_d (ṙ − ṙ_d) + m g e3 + m r̈_d`, `T = F·R e3` (3.11),
 /// `b3d = F/‖F‖`, `b1d` the yaw direction projected orthogonal to `b3d`,
 /// `R_d = [b1d, b3d × b1d, b3d]`, `e_R = ½ vee(R_dᵀR − RᵀR_d)`, `e_ω = ω − RᵀR_d ω_d` and
-/// `τ = −k_R e_R − k_ω e_ω + ω × I ω` (3.10) with `ω_d = ω̇_d = 0` (the reference has zero
-/// acceleration, so its attitude is constant between corners).
+/// `τ = −k_R e_R − k_ω e_ω + ω × I ω − I(S(ω) RᵀR_d ω_d − RᵀR_d ω̇_d)` (3.10).
+///
+/// With the default `attitude_law = "full"`, ω_d and ω̇_d are those of R_d(t): R_d follows
+/// F, and F follows the position and velocity errors, so
+/// `Ḟ = −k_p ė_x − k_d ė_v` and `F̈ = −k_p ë_x − k_d ë_v` with the acceleration
+/// `r̈ = −g e3 + (T/m) R e3 + f_e/m` and jerk `(Ṫ/m) R e3 + (T/m) R (ω × e3)` of the model (3.1)
+/// (the reference's acceleration is zero, §5.1). R_d at `t ± h` comes from the Taylor expansion
+/// `F(t ± h) = F ± h Ḟ + h²/2 F̈` through the same tilt bound and construction, and
+/// `ω̂_d = R_dᵀ Ṙ_d`, `(ω̇_d)^ = R_dᵀ(R̈_d − Ṙ_d ω̂_d)` from central differences (h = 1 ms,
+/// error O(h²)). `attitude_law = "simplified"` sets ω_d = ω̇_d = 0 (e_ω = ω), as RotorPy's
+/// SE3Control does.
 ///
 /// `F` is tilted at most `max_tilt_deg` from vertical, like the other controllers.
 #[derive(Clone, Debug)]
@@ -32,6 +45,16 @@ impl Se3 {
             inertia: vehicle.inertia,
         }
     }
+
+    /// The tilt-bounded force and the desired attitude R_d it defines for yaw `yaw` (rad).
+    fn desired(&self, f_raw: Vec3, yaw: f64) -> (Vec3, Mat3) {
+        let f = limit_tilt(f_raw, self.cfg.max_tilt_deg, self.cfg.min_thrust);
+        let b3 = f.normalize();
+        let b1c = Vec3::new(yaw.cos(), yaw.sin(), 0.0);
+        let b2 = b3.cross(b1c).normalize_or(Vec3::Y);
+        let b1 = b2.cross(b3);
+        (f, Mat3::from_cols(b1, b2, b3))
+    }
 }
 
 impl Controller for Se3 {
@@ -44,25 +67,46 @@ impl Controller for Se3 {
         let s = input.state;
         let r = input.reference;
         let g = &self.cfg.se3;
+        let m = self.mass;
         let kp = Vec3::from_array(g.kp);
         let kd = Vec3::from_array(g.kd);
-        let f = -kp * (s.position - r.position) - kd * (s.velocity - r.velocity)
-            + self.mass * GRAVITY * E3
-            + self.mass * r.acceleration;
+        let e_x = s.position - r.position;
+        let e_v = s.velocity - r.velocity;
+        let f_raw = -kp * e_x - kd * e_v + m * GRAVITY * E3 + m * r.acceleration;
         // Tilt bound and a floor on the vertical component, as for the other controllers.
-        let f = limit_tilt(f, self.cfg.max_tilt_deg, self.cfg.min_thrust);
+        let (f, rd) = self.desired(f_raw, r.yaw);
         let rot = s.rotation();
-        let thrust = f.dot(rot * E3).max(0.0);
-        let b3 = f.normalize();
-        let b1c = Vec3::new(r.yaw.cos(), r.yaw.sin(), 0.0);
-        let b2 = b3.cross(b1c).normalize_or(Vec3::Y);
-        let b1 = b2.cross(b3);
-        let rd = Mat3::from_cols(b1, b2, b3);
+        let b3 = rot * E3;
+        let thrust = f.dot(b3).max(0.0);
         let e_r = 0.5 * vee(rd.transpose() * rot - rot.transpose() * rd);
-        let e_w = s.omega;
         let iw = self.inertia * s.omega;
-        let torque =
-            -Vec3::from_array(g.k_r) * e_r - Vec3::from_array(g.k_omega) * e_w + s.omega.cross(iw);
+        let mut torque = -Vec3::from_array(g.k_r) * e_r + s.omega.cross(iw);
+        match g.attitude_law {
+            Se3AttitudeLaw::Simplified => {
+                torque -= Vec3::from_array(g.k_omega) * s.omega;
+            }
+            Se3AttitudeLaw::Full => {
+                // Model acceleration and jerk, eq. (3.1), with the thrust being commanded.
+                let w_e3 = rot * s.omega.cross(E3);
+                let acc = -GRAVITY * E3 + (thrust / m) * b3 + input.external_force / m;
+                let e_a = acc - r.acceleration;
+                let f_dot = -kp * e_v - kd * e_a;
+                let thrust_dot = f_dot.dot(b3) + f.dot(w_e3);
+                let jerk = (thrust_dot / m) * b3 + (thrust / m) * w_e3;
+                let f_ddot = -kp * e_a - kd * jerk;
+                let (_, rd_p) = self.desired(f_raw + H * f_dot + 0.5 * H * H * f_ddot, r.yaw);
+                let (_, rd_m) = self.desired(f_raw - H * f_dot + 0.5 * H * H * f_ddot, r.yaw);
+                let rd_dot = (rd_p - rd_m) * (0.5 / H);
+                let rd_ddot = (rd_p - rd * 2.0 + rd_m) * (1.0 / (H * H));
+                let w_hat = rd.transpose() * rd_dot;
+                let w_d = vee(w_hat);
+                let w_d_dot = vee(rd.transpose() * (rd_ddot - rd_dot * w_hat));
+                let rtrd = rot.transpose() * rd;
+                let e_w = s.omega - rtrd * w_d;
+                let ff = s.omega.cross(rtrd * w_d) - rtrd * w_d_dot;
+                torque -= Vec3::from_array(g.k_omega) * e_w + self.inertia * ff;
+            }
+        }
         check_command(Command {
             thrust,
             torque,
