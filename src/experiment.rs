@@ -1,11 +1,12 @@
 //! The whole method on one scene: plan (offline), then fly each controller on the same
 //! reference (online), as thesis chapter 6 does.
 
-use crate::control::ControllerKind;
+use crate::control::{Controller, ControllerKind};
 use crate::planning::{rrt_connect, Plan, PlanError, Reference, ReferenceError};
 use crate::safety::{check_conditions, SafetyConditions};
 use crate::scene::Scene;
-use crate::sim::{simulate, Flight, Mission};
+use crate::sim::{simulate_with, Flight, FlightOptions, Mission, Summary};
+use crate::world::Motion;
 
 /// Why a scene could not be prepared for flight.
 #[derive(Debug, thiserror::Error)]
@@ -63,7 +64,7 @@ pub fn prepare(mut scene: Scene) -> Result<Prepared, PrepareError> {
                 source,
             }
         })?;
-    scene.world.anchor_crossings(&reference);
+    anchor_crossings(&mut scene, &reference);
     let d_s = reference.min_clearance(&scene.world.known(), scene.planner.resolution);
     let safety = check_conditions(&scene.control);
     Ok(Prepared {
@@ -75,12 +76,24 @@ pub fn prepare(mut scene: Scene) -> Result<Prepared, PrepareError> {
     })
 }
 
+/// Resolves every [`Motion::Crossing`] of the scene against the planned reference: each such
+/// obstacle's rest centre plus its offset is on `r_r(at_time)` at `at_time`. This is how a scene
+/// says "an unknown obstacle crosses the path about 5 s in" (thesis §6.2.3) whatever path the
+/// planner found.
+fn anchor_crossings(scene: &mut Scene, reference: &Reference) {
+    for ob in &mut scene.world.obstacles {
+        if let Motion::Crossing { at_time, .. } = ob.motion {
+            ob.anchor_crossing(reference.sample(at_time).position);
+        }
+    }
+}
+
 impl Prepared {
-    /// Flies one controller on the prepared reference.
-    pub fn fly(&self, kind: ControllerKind) -> Flight {
+    /// The mission every controller of this scene flies: world, reference, vehicle,
+    /// disturbances, D_s, simulation settings and seed. For [`crate::sim::simulate`] by hand.
+    pub fn mission(&self) -> Mission<'_> {
         let s = &self.scene;
-        let mut controller = kind.build(&s.control, &s.vehicle);
-        let mission = Mission {
+        Mission {
             world: &s.world,
             reference: &self.reference,
             vehicle: &s.vehicle,
@@ -88,9 +101,43 @@ impl Prepared {
             d_s: self.d_s,
             sim: &s.sim,
             seed: s.planner.seed,
-        };
-        let mut flight = simulate(&mission, controller.as_mut());
-        flight.summary.scene = s.name.clone();
+        }
+    }
+
+    /// Flies one of quadnav's controllers (built from the scene's `[control]` parameters) on
+    /// the prepared reference, keeping the full log.
+    pub fn fly(&self, kind: ControllerKind) -> Flight {
+        self.fly_with_options(kind, &FlightOptions::default())
+    }
+
+    /// As [`Prepared::fly`] with [`FlightOptions`].
+    pub fn fly_with_options(&self, kind: ControllerKind, options: &FlightOptions) -> Flight {
+        let s = &self.scene;
+        let mut controller = kind.build(&s.control, &s.vehicle);
+        self.fly_controller(controller.as_mut(), options)
+    }
+
+    /// Flies one controller and keeps only its summary (no per-step log is kept): the same
+    /// summary as `self.fly(kind).summary`, for campaigns and bindings.
+    pub fn fly_summary(&self, kind: ControllerKind) -> Summary {
+        self.fly_with_options(kind, &FlightOptions::summary_only())
+            .summary
+    }
+
+    /// Flies any [`Controller`] — yours or one of quadnav's — on the prepared reference,
+    /// keeping the full log; [`Summary::scene`] names the scene as with [`Prepared::fly`].
+    pub fn fly_with(&self, controller: &mut dyn Controller) -> Flight {
+        self.fly_controller(controller, &FlightOptions::default())
+    }
+
+    /// As [`Prepared::fly_with`] with [`FlightOptions`].
+    pub fn fly_controller(
+        &self,
+        controller: &mut dyn Controller,
+        options: &FlightOptions,
+    ) -> Flight {
+        let mut flight = simulate_with(&self.mission(), controller, options);
+        flight.summary.scene = self.scene.name.clone();
         flight
     }
 }

@@ -16,7 +16,7 @@
 //! ```
 //! use quadnav::{control::ControllerKind, experiment::prepare, scene};
 //!
-//! let scene = scene::load("office", &["planner.seed=3".to_string()])?;
+//! let scene = scene::load("office", ["planner.seed=3"])?;
 //! let prepared = prepare(scene)?; // RRT-Connect + constant-speed timing law (5.1)
 //! let vrf = prepared.fly(ControllerKind::Vrf).summary;
 //! let se3 = prepared.fly(ControllerKind::Se3).summary;
@@ -32,6 +32,7 @@ pub mod experiment;
 pub mod math;
 pub mod output;
 pub mod planning;
+#[cfg(feature = "report")]
 pub mod report;
 pub mod repulsion;
 pub mod safety;

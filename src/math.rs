@@ -1,12 +1,18 @@
 //! Linear-algebra types and the rotation conventions of quadnav.
 //!
-//! quadnav uses the `glam` double-precision types that parry3d-f64 is built on, so geometry
-//! queries and the dynamics share one vector type with no conversion.
+//! quadnav's vector, matrix and quaternion types are the double-precision types of
+//! [`glam`] **0.33** (`Vec3` = `glam::DVec3`, `Mat3` = `glam::DMat3`, `Quat` = `glam::DQuat`),
+//! named here as quadnav's own API. They are the types parry3d-f64 0.31 is built on, so
+//! geometry queries and the dynamics share one vector type with no conversion; a change of the
+//! glam major version is a breaking change of quadnav and is stated in its version. Programs
+//! that need glam directly can use the re-export [`glam`] (`quadnav::math::glam`) to get the
+//! exact version quadnav uses.
 //!
 //! Conventions (fixed, see the README): world frame z up, gravity `-g e3`; attitude `R`
 //! maps body to world; roll-pitch-yaw `φ, θ, ψ` with `R = Rz(ψ) Ry(θ) Rx(φ)`.
 
-pub use parry3d_f64::glamx::{DMat3 as Mat3, DQuat as Quat, DVec3 as Vec3};
+pub use glam;
+pub use glam::{DMat3 as Mat3, DQuat as Quat, DVec3 as Vec3};
 
 /// Standard gravity, m/s².
 pub const GRAVITY: f64 = 9.81;

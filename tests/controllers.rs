@@ -33,6 +33,8 @@ fn every_controller_commands_m_g_and_no_torque_at_hover() {
         let cmd = c
             .update(&ControlInput {
                 t: 0.0,
+                dt: 0.005,
+                vehicle: &v,
                 state: &s,
                 reference: &r,
                 obstacles: &[],
@@ -75,6 +77,8 @@ fn every_controller_refuses_non_finite_inputs() {
         for (s, r, o, f) in cases {
             let res = c.update(&ControlInput {
                 t: 0.0,
+                dt: 0.005,
+                vehicle: &v,
                 state: s,
                 reference: r,
                 obstacles: o,

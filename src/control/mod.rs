@@ -33,6 +33,11 @@ use std::str::FromStr;
 pub struct ControlInput<'a> {
     /// Time (s).
     pub t: f64,
+    /// Control period (s): the time until the next update, `1 / sim.control_rate_hz`; the
+    /// command is held (zero-order hold) over it.
+    pub dt: f64,
+    /// Parameters of the vehicle being flown (mass, inertia, body, thrust limit).
+    pub vehicle: &'a VehicleParams,
     /// Measured state (exact, as in the thesis §6.1).
     pub state: &'a State,
     /// Reference position, velocity, acceleration and yaw.
@@ -164,9 +169,41 @@ impl FromStr for ControllerKind {
     }
 }
 
-/// Checks the inputs every controller relies on.
-pub(crate) fn check_input(input: &ControlInput<'_>) -> Result<(), ControlError> {
+/// Checks the inputs every controller relies on: the state, the reference, the external force
+/// and every sensed obstacle must be finite, and the control period `dt` finite and > 0.
+/// Every built-in controller calls it first; a custom [`Controller`] should too, so that a
+/// non-finite input is reported instead of turned into a command (the simulator then ends the
+/// flight as diverged).
+///
+/// # Errors
+/// [`ControlError::NonFiniteInput`] naming the offending input (`"state"`, `"reference"`,
+/// `"external force"`, `"sensed obstacle"`, `"dt"`).
+///
+/// # Example
+///
+/// ```
+/// use quadnav::control::{check_input, ControlError, ControlInput};
+/// use quadnav::math::Vec3;
+/// use quadnav::planning::RefPoint;
+/// use quadnav::vehicle::{State, VehicleParams};
+///
+/// let vehicle = VehicleParams::default();
+/// let state = State::at_rest(Vec3::new(0.0, 0.0, 1.0), 0.0);
+/// let reference = RefPoint { position: state.position, velocity: Vec3::ZERO,
+///     acceleration: Vec3::ZERO, yaw: 0.0, yaw_rate: 0.0 };
+/// let input = ControlInput { t: 0.0, dt: 0.005, vehicle: &vehicle, state: &state,
+///     reference: &reference, obstacles: &[], external_force: Vec3::ZERO };
+/// assert!(check_input(&input).is_ok());
+/// let mut bad = state;
+/// bad.velocity.x = f64::NAN;
+/// let input = ControlInput { state: &bad, ..input };
+/// assert_eq!(check_input(&input), Err(ControlError::NonFiniteInput("state")));
+/// ```
+pub fn check_input(input: &ControlInput<'_>) -> Result<(), ControlError> {
     use crate::math::finite;
+    if !(input.dt.is_finite() && input.dt > 0.0) {
+        return Err(ControlError::NonFiniteInput("dt"));
+    }
     if !input.state.is_finite() {
         return Err(ControlError::NonFiniteInput("state"));
     }

@@ -88,8 +88,65 @@ pub struct Scene {
     pub table: toml::Table,
 }
 
+/// `key=value` overrides as [`load`] and [`parse`] take them: `[]`, `["planner.seed=3"]`,
+/// `&["a=1".to_string()]`, a `&[&str]` or `&[String]` slice, a `Vec<String>` or `Vec<&str>`.
+///
+/// By-value arrays are arrays of `&str` (so that an empty `[]` needs no annotation); arrays of
+/// `String` are taken by reference.
+pub trait IntoOverrides {
+    /// The overrides as owned strings, in order (later ones win).
+    fn into_overrides(self) -> Vec<String>;
+}
+
+impl<const N: usize> IntoOverrides for [&str; N] {
+    fn into_overrides(self) -> Vec<String> {
+        self.iter().map(|s| s.to_string()).collect()
+    }
+}
+
+impl<const N: usize> IntoOverrides for &[String; N] {
+    fn into_overrides(self) -> Vec<String> {
+        self.to_vec()
+    }
+}
+
+impl IntoOverrides for &[&str] {
+    fn into_overrides(self) -> Vec<String> {
+        self.iter().map(|s| s.to_string()).collect()
+    }
+}
+
+impl IntoOverrides for &[String] {
+    fn into_overrides(self) -> Vec<String> {
+        self.to_vec()
+    }
+}
+
+impl IntoOverrides for Vec<String> {
+    fn into_overrides(self) -> Vec<String> {
+        self
+    }
+}
+
+impl IntoOverrides for &Vec<String> {
+    fn into_overrides(self) -> Vec<String> {
+        self.clone()
+    }
+}
+
+impl IntoOverrides for Vec<&str> {
+    fn into_overrides(self) -> Vec<String> {
+        self.into_iter().map(str::to_string).collect()
+    }
+}
+
 /// Loads a scene by built-in name or path, applying `key=value` overrides.
-pub fn load(name_or_path: &str, overrides: &[String]) -> Result<Scene, SceneError> {
+pub fn load(
+    name_or_path: impl AsRef<str>,
+    overrides: impl IntoOverrides,
+) -> Result<Scene, SceneError> {
+    let name_or_path = name_or_path.as_ref();
+    let overrides = overrides.into_overrides();
     if let Some((name, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
         return parse(text, &format!("built-in {name}"), overrides);
     }
@@ -118,7 +175,8 @@ fn invalid(file: &str, field: impl Into<String>, message: impl Into<String>) -> 
 }
 
 /// Parses scene text (`file` names it in errors) with `key=value` overrides.
-pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Scene, SceneError> {
+pub fn parse(text: &str, file: &str, overrides: impl IntoOverrides) -> Result<Scene, SceneError> {
+    let overrides = overrides.into_overrides();
     let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
         invalid(
             file,
@@ -126,7 +184,7 @@ pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Scene, Scen
             e.to_string().trim_end().replace('\n', " | "),
         )
     })?;
-    for o in overrides {
+    for o in &overrides {
         apply_override(&mut table, o).map_err(|(field, message)| invalid(file, field, message))?;
     }
     let de = toml::Value::Table(table.clone());

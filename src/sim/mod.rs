@@ -148,9 +148,67 @@ fn ground_clearance(s: &State, half: Vec3) -> f64 {
     s.position.z - reach
 }
 
+/// What a flight keeps besides its summary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct FlightOptions {
+    /// Keep one [`LogRow`] per control step in [`Flight::log`] (about 240 B a row). With
+    /// `false` the log stays empty and only the [`Summary`] is computed — the same summary,
+    /// bit for bit, as with the log kept. Default true.
+    pub keep_log: bool,
+}
+
+impl Default for FlightOptions {
+    fn default() -> Self {
+        FlightOptions { keep_log: true }
+    }
+}
+
+impl FlightOptions {
+    /// Options that keep only the summary (no per-step log): for campaigns and bindings.
+    pub fn summary_only() -> Self {
+        FlightOptions { keep_log: false }
+    }
+}
+
 /// Flies `controller` on `mission` from rest at the reference start, for the reference
-/// duration plus the settle time. Deterministic: the same mission gives the same flight.
+/// duration plus the settle time, keeping the full log. Deterministic: the same mission gives
+/// the same flight. [`Summary::scene`] is left empty (the mission does not name its scene;
+/// [`crate::experiment::Prepared::fly_with`] fills it).
+///
+/// # Example
+///
+/// Hover one metre up for two seconds in an empty world with the SE(3) controller:
+///
+/// ```
+/// use quadnav::control::{ControlConfig, ControllerKind};
+/// use quadnav::math::Vec3;
+/// use quadnav::planning::Reference;
+/// use quadnav::sim::{simulate, Mission, Outcome, SimConfig};
+/// use quadnav::vehicle::VehicleParams;
+/// use quadnav::world::World;
+///
+/// let p = Vec3::new(0.0, 0.0, 1.0);
+/// let reference = Reference::constant_speed(&[p, p + Vec3::X], 2.0, 0.0)?;
+/// let (world, vehicle, sim) = (World::default(), VehicleParams::default(), SimConfig::default());
+/// let mission = Mission { world: &world, reference: &reference, vehicle: &vehicle,
+///     disturbances: &[], d_s: f64::INFINITY, sim: &sim, seed: 0 };
+/// let mut se3 = ControllerKind::Se3.build(&ControlConfig::default(), &vehicle);
+/// let flight = simulate(&mission, se3.as_mut());
+/// assert_eq!(flight.summary.outcome, Outcome::Completed);
+/// assert_eq!(flight.log.len(), 1 + (7.0 * sim.control_rate_hz) as usize); // 2 s + 5 s settle
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Flight {
+    simulate_with(mission, controller, &FlightOptions::default())
+}
+
+/// As [`simulate`], with [`FlightOptions`] (e.g. [`FlightOptions::summary_only`]).
+pub fn simulate_with(
+    mission: &Mission<'_>,
+    controller: &mut dyn Controller,
+    options: &FlightOptions,
+) -> Flight {
     let sim = mission.sim;
     let vehicle = mission.vehicle;
     let reference = mission.reference;
@@ -164,7 +222,7 @@ pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Fligh
 
     let start_ref = reference.sample(0.0);
     let mut state = State::at_rest(reference.start(), start_ref.yaw);
-    let mut log = Vec::with_capacity(n_ctrl + 1);
+    let mut log = Vec::with_capacity(if options.keep_log { n_ctrl + 1 } else { 0 });
     let mut sensed: Vec<SensedObstacle> = Vec::with_capacity(mission.world.obstacles.len());
     let n_parts = mission
         .world
@@ -195,6 +253,8 @@ pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Fligh
         }
         let input = ControlInput {
             t,
+            dt: dt_c,
+            vehicle,
             state: &state,
             reference: &r,
             obstacles: &sensed,
@@ -232,7 +292,9 @@ pub fn simulate(mission: &Mission<'_>, controller: &mut dyn Controller) -> Fligh
             cbf_h: cbf(mission.d_s, r.position, state.position),
         };
         acc.record(&row, body.obstacle, airborne, dt_c);
-        log.push(row);
+        if options.keep_log {
+            log.push(row);
+        }
         if k == n_ctrl {
             break;
         }

@@ -12,7 +12,7 @@ pub use motion::Motion;
 pub use shapes::{box_sdf, Primitive, SignedDistance};
 
 use crate::math::{Quat, Vec3};
-use crate::planning::{ClearanceQuery, Reference};
+use crate::planning::ClearanceQuery;
 
 /// One obstacle: a union of convex primitives that moves as one rigid translation.
 #[derive(Clone, Debug)]
@@ -76,6 +76,17 @@ impl Obstacle {
             motion,
             bound_center: center,
             bound_radius: radius,
+        }
+    }
+
+    /// Anchors a [`Motion::Crossing`] to `point` (m, world): sets its `anchor` so that the rest
+    /// centre plus the motion's `offset` is at `point` at the motion's `at_time`. Preparing a
+    /// scene calls it with the reference position `r_r(at_time)`
+    /// ([`crate::experiment::prepare`]). Does nothing for other motions.
+    pub fn anchor_crossing(&mut self, point: Vec3) {
+        let rest = self.bound_center;
+        if let Motion::Crossing { offset, anchor, .. } = &mut self.motion {
+            *anchor = point + *offset - rest;
         }
     }
 
@@ -333,23 +344,6 @@ impl World {
             }
         }
         best
-    }
-
-    /// Resolves every [`Motion::Crossing`] against the planned reference, so that each such
-    /// obstacle's rest centre plus its offset is on `r_r(at_time)` at `at_time`.
-    pub fn anchor_crossings(&mut self, reference: &Reference) {
-        for ob in &mut self.obstacles {
-            let rest = ob.bound_center;
-            if let Motion::Crossing {
-                at_time,
-                offset,
-                anchor,
-                ..
-            } = &mut ob.motion
-            {
-                *anchor = reference.sample(*at_time).position + *offset - rest;
-            }
-        }
     }
 
     /// The world as the planner sees it: known obstacles at their rest positions (t = 0).

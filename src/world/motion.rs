@@ -39,7 +39,8 @@ pub enum Motion {
     /// Crosses the planned reference: the obstacle's rest centre plus `offset` coincides with the
     /// reference position `r_r(at_time)` at `at_time`, moving with constant `velocity` between
     /// `start_time` and `end_time` (held still outside that window). The anchor is resolved once
-    /// the reference is planned ([`super::World::anchor_crossings`]); this is how a scene says
+    /// the reference is planned ([`super::Obstacle::anchor_crossing`], called by
+    /// [`crate::experiment::prepare`]); this is how a scene says
     /// "an unknown obstacle crosses the path about 5 s in" (thesis §6.2.3) whatever path the
     /// planner found.
     Crossing {
@@ -53,7 +54,7 @@ pub enum Motion {
         end_time: f64,
         /// Where, relative to the reference point, the rest centre is at `at_time` (m).
         offset: Vec3,
-        /// Displacement at `at_time` (m), set by [`super::World::anchor_crossings`].
+        /// Displacement at `at_time` (m), set by [`super::Obstacle::anchor_crossing`].
         anchor: Vec3,
     },
 }

@@ -1,0 +1,119 @@
+//! quadnav as a library: your own controller in the loop, the summary-only mode, crossing
+//! obstacles anchored while preparing a scene.
+
+use quadnav::control::{
+    check_input, Command, ControlError, ControlInput, Controller, ControllerKind,
+};
+use quadnav::experiment::{prepare, Prepared};
+use quadnav::sim::FlightOptions;
+use quadnav::world::Motion;
+use quadnav::{math::Vec3, scene};
+
+fn prepared(name: &str, seed: u64) -> Prepared {
+    let s = scene::load(name, &[format!("planner.seed={seed}")]).expect("built-in scene loads");
+    prepare(s).expect("built-in scene plans")
+}
+
+/// A controller of the user's own: delegates to quadnav's vrf and records what it was given.
+struct Recording {
+    inner: Box<dyn Controller>,
+    dts: Vec<f64>,
+    masses: Vec<f64>,
+}
+
+impl Controller for Recording {
+    fn name(&self) -> &'static str {
+        "recording"
+    }
+    fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControlError> {
+        check_input(input)?;
+        self.dts.push(input.dt);
+        self.masses.push(input.vehicle.mass);
+        self.inner.update(input)
+    }
+}
+
+#[test]
+fn a_custom_controller_flown_with_fly_with_gets_dt_and_the_vehicle_and_flies_like_its_inner_law() {
+    // GIVEN the office scene with a heavier vehicle and a 100 Hz controller
+    let s = scene::load(
+        "office",
+        [
+            "planner.seed=3",
+            "vehicle.mass=0.6",
+            "vehicle.max_thrust=12",
+            "control.impedance.virtual_mass=1.2",
+            "sim.control_rate_hz=100",
+        ],
+    )
+    .expect("valid overrides");
+    let p = prepare(s).expect("plans");
+    let inner = ControllerKind::Vrf.build(&p.scene.control, &p.scene.vehicle);
+    let mut mine = Recording {
+        inner,
+        dts: Vec::new(),
+        masses: Vec::new(),
+    };
+    // WHEN it flies through fly_with
+    let flight = p.fly_with(&mut mine);
+    // THEN every update saw the control period and the scene's vehicle
+    assert_eq!(mine.dts.len(), flight.log.len());
+    assert!(mine.dts.iter().all(|&dt| dt == 1.0 / 100.0));
+    assert!(mine.masses.iter().all(|&m| m == 0.6));
+    // and the summary names the scene and the controller, and matches the built-in vrf's
+    assert_eq!(flight.summary.scene, "office");
+    assert_eq!(flight.summary.controller, "recording");
+    let vrf = p.fly(ControllerKind::Vrf).summary;
+    assert_eq!(flight.summary.scene, vrf.scene);
+    assert_eq!(flight.summary.min_eta_min_m, vrf.min_eta_min_m);
+    assert_eq!(flight.summary.outcome, vrf.outcome);
+}
+
+#[test]
+fn the_summary_only_mode_gives_exactly_the_logged_summary_and_keeps_no_log() {
+    // GIVEN each built-in scene and two controllers (one of which touches obstacles)
+    for name in ["office", "outdoor", "moving"] {
+        let p = prepared(name, 1);
+        for kind in [ControllerKind::Se3, ControllerKind::Vrf] {
+            // WHEN flown with and without the log
+            let logged = p.fly(kind);
+            let lean = p.fly_with_options(kind, &FlightOptions::summary_only());
+            // THEN the summaries are identical and the lean flight kept no rows
+            assert_eq!(lean.summary, logged.summary, "{name} {kind}");
+            assert_eq!(p.fly_summary(kind), logged.summary, "{name} {kind}");
+            assert!(lean.log.is_empty());
+            assert!(!logged.log.is_empty());
+        }
+    }
+}
+
+#[test]
+fn preparing_a_scene_anchors_each_crossing_obstacle_on_the_reference_at_its_time() {
+    // GIVEN the moving scene, whose unknown ball crosses the reference
+    let p = prepared("moving", 1);
+    let ball = p
+        .scene
+        .world
+        .obstacles
+        .iter()
+        .find(|o| o.name == "moving-ball")
+        .expect("the scene has the ball");
+    let Motion::Crossing {
+        at_time, offset, ..
+    } = ball.motion
+    else {
+        panic!("the ball crosses: {:?}", ball.motion)
+    };
+    // WHEN prepared, THEN at at_time its centre is the reference point plus the offset
+    let centre = ball.bound_center(at_time);
+    let expected = p.reference.sample(at_time).position + offset;
+    assert!(
+        (centre - expected).length() < 1e-12,
+        "{centre} vs {expected}"
+    );
+    // and a crossing anchored by hand to another point follows that point
+    let mut moved = ball.clone();
+    let target = Vec3::new(3.0, 4.0, 1.0);
+    moved.anchor_crossing(target);
+    assert!((moved.bound_center(at_time) - (target + offset)).length() < 1e-12);
+}
