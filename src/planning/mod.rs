@@ -16,9 +16,11 @@
 pub mod rrt_connect;
 pub mod shortcut;
 pub mod trajectory;
+pub mod validity;
 
-pub use rrt_connect::{point_valid, rrt_connect, segment_valid, Plan, PlanError, PlannerConfig};
+pub use rrt_connect::{rrt_connect, Plan, PlanError, PlannerConfig};
 pub use trajectory::{RefPoint, Reference, ReferenceError};
+pub use validity::{point_valid, segment_valid};
 
 use crate::math::Vec3;
 

@@ -9,7 +9,7 @@
 //! thesis do. No random numbers are drawn, so the result depends only on the input path and
 //! the world.
 
-use super::rrt_connect::segment_valid;
+use super::validity::segment_valid;
 use super::{Bounds, ClearanceQuery};
 use crate::math::Vec3;
 

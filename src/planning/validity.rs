@@ -1,0 +1,84 @@
+//! Validity of points and straight segments for the point robot: the one check that
+//! [`rrt_connect()`](super::rrt_connect()) and [`shortcut`](super::shortcut::shortcut) share.
+//!
+//! A point is valid when it is inside the workspace [`Bounds`] and its clearance
+//! ([`ClearanceQuery`]) is at least the planner margin; a segment is valid when every point of it
+//! is, checked by conservative sphere tracing ([`segment_valid`]).
+
+use super::{Bounds, ClearanceQuery};
+use crate::math::Vec3;
+
+/// Whether `p` (m) is a valid configuration: inside `bounds` and with clearance >= `margin` (m).
+pub fn point_valid<C: ClearanceQuery + ?Sized>(
+    world: &C,
+    bounds: &Bounds,
+    p: Vec3,
+    margin: f64,
+) -> bool {
+    bounds.contains(p) && world.clearance(p) >= margin
+}
+
+/// Whether the straight segment `a → b` (m) is valid: inside `bounds` and with clearance >=
+/// `margin` (m) everywhere. Shared by [`rrt_connect()`](super::rrt_connect()) and
+/// [`shortcut`](super::shortcut::shortcut).
+///
+/// Both ends must be inside the box `bounds`; the box is convex, so then the whole segment is.
+/// Clearance is checked by conservative sphere tracing: at a check point `p` with
+/// `c = clearance(p) - margin >= 0`, every point within `c` of `p` is valid, because clearance
+/// is a true distance lower bound (1-Lipschitz, see [`ClearanceQuery`]). The next check point is
+/// `max(c, resolution)` further along (so far from obstacles a segment costs a handful of
+/// queries, never more than one per `resolution` metres), and two consecutive check points `δ`
+/// apart with margins `c₁`, `c₂` are accepted only if `c₁ + c₂ >= δ`, i.e. their free balls
+/// overlap along the segment. Both end points are checked.
+///
+/// The test is therefore exact in one direction and `resolution`-tolerant in the other:
+/// * accepted ⇒ every point of the segment (not only the check points) has clearance >=
+///   `margin`, up to floating-point rounding;
+/// * rejected with both ends in bounds ⇒ some point of the segment has clearance <
+///   `margin + resolution`.
+///
+/// A plain check every `resolution` metres would instead accept segments that dip below the
+/// margin between check points (by up to about `resolution² / (8 margin)` near a box edge).
+///
+/// Returns false (never panics) for a non-finite end point, a `resolution` that is not finite
+/// and > 0, a non-finite `margin`, or a NaN clearance.
+pub fn segment_valid<C: ClearanceQuery + ?Sized>(
+    world: &C,
+    bounds: &Bounds,
+    a: Vec3,
+    b: Vec3,
+    margin: f64,
+    resolution: f64,
+) -> bool {
+    if !(resolution.is_finite() && resolution > 0.0 && margin.is_finite()) {
+        return false;
+    }
+    if !bounds.contains(a) || !bounds.contains(b) {
+        return false;
+    }
+    let mut c_prev = world.clearance(a) - margin;
+    if c_prev.is_nan() || c_prev < 0.0 {
+        return false;
+    }
+    let d = b - a;
+    let len = d.length();
+    if len == 0.0 {
+        return true;
+    }
+    let dir = d / len;
+    let mut s = 0.0;
+    loop {
+        let step = c_prev.max(resolution);
+        let remaining = len - s;
+        if step >= remaining {
+            let c_end = world.clearance(b) - margin;
+            return c_end >= 0.0 && c_prev + c_end >= remaining;
+        }
+        s += step;
+        let c = world.clearance(a + dir * s) - margin;
+        if c.is_nan() || c < 0.0 || c_prev + c < step {
+            return false;
+        }
+        c_prev = c;
+    }
+}
