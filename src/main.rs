@@ -445,8 +445,8 @@ fn plan(
                 success: false,
                 time_s: elapsed,
                 length_m: None,
-                vertices: None,
-                iterations: None,
+                vertices: Some(e.vertices()),
+                iterations: Some(e.iterations()),
                 error: Some(e.to_string()),
             },
         };

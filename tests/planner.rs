@@ -349,10 +349,67 @@ fn given_a_goal_sealed_in_a_closed_box_then_no_path_within_k_max() {
         max_iterations: 300,
         ..cfg(1)
     };
-    assert_eq!(
-        rrt_connect(&world, &room_bounds(), START, goal, &c),
-        Err(PlanError::NoPath { iterations: 300 })
-    );
+    match rrt_connect(&world, &room_bounds(), START, goal, &c) {
+        Err(
+            e @ PlanError::NoPath {
+                iterations,
+                vertices,
+            },
+        ) => {
+            assert_eq!(iterations, 300);
+            // Only the start tree can grow; the goal tree is sealed in with its root.
+            assert!(vertices > 2, "{vertices} vertices");
+            assert_eq!((e.iterations(), e.vertices()), (iterations, vertices));
+        }
+        other => panic!("expected NoPath, got {other:?}"),
+    }
+}
+
+#[test]
+fn given_a_sealed_goal_and_a_huge_iteration_limit_then_the_wall_clock_limit_ends_the_search() {
+    // GIVEN the goal sealed inside a closed box, k_max = 1e9 and max_time_s = 0.2 s
+    let world = TestWorld::default()
+        .aabb([7.0, 7.0, 0.5], [9.0, 9.0, 0.6])
+        .aabb([7.0, 7.0, 2.4], [9.0, 9.0, 2.5])
+        .aabb([7.0, 7.0, 0.5], [7.1, 9.0, 2.5])
+        .aabb([8.9, 7.0, 0.5], [9.0, 9.0, 2.5])
+        .aabb([7.0, 7.0, 0.5], [9.0, 7.1, 2.5])
+        .aabb([7.0, 8.9, 0.5], [9.0, 9.0, 2.5]);
+    let c = PlannerConfig {
+        max_iterations: 1_000_000_000,
+        max_time_s: 0.2,
+        ..cfg(1)
+    };
+    // WHEN planning THEN it fails with TimeLimit naming the limit, with the work done so far
+    match rrt_connect(&world, &room_bounds(), START, v(8.0, 8.0, 1.5), &c) {
+        Err(
+            e @ PlanError::TimeLimit {
+                limit_s,
+                iterations,
+                vertices,
+            },
+        ) => {
+            assert_eq!(limit_s, 0.2);
+            assert!(iterations > 0 && iterations < 1_000_000_000);
+            assert!(vertices > 2);
+            assert!(e.to_string().contains("max_time_s"), "{e}");
+        }
+        other => panic!("expected TimeLimit, got {other:?}"),
+    }
+}
+
+#[test]
+fn given_inputs_refused_before_the_search_then_the_error_reports_zero_iterations() {
+    let e = rrt_connect(
+        &cluttered_world(),
+        &room_bounds(),
+        v(-1.0, 0.0, 0.0),
+        GOAL,
+        &cfg(1),
+    )
+    .unwrap_err();
+    assert_eq!(e, PlanError::StartOutOfBounds);
+    assert_eq!((e.iterations(), e.vertices()), (0, 0));
 }
 
 fn config_error_field(c: &PlannerConfig) -> &'static str {
@@ -370,7 +427,35 @@ fn config_error_field(c: &PlannerConfig) -> &'static str {
 fn given_bad_config_values_then_invalid_config_naming_the_field() {
     let d = PlannerConfig::default();
     assert_eq!(d.validate(), Ok(()));
-    let cases: [(PlannerConfig, &str); 9] = [
+    let cases: [(PlannerConfig, &str); 13] = [
+        (
+            PlannerConfig {
+                resolution: 1e-300,
+                ..d.clone()
+            },
+            "resolution",
+        ),
+        (
+            PlannerConfig {
+                resolution: 0.5 * quadnav::planning::MIN_RESOLUTION,
+                ..d.clone()
+            },
+            "resolution",
+        ),
+        (
+            PlannerConfig {
+                max_time_s: 0.0,
+                ..d.clone()
+            },
+            "max_time_s",
+        ),
+        (
+            PlannerConfig {
+                max_time_s: f64::INFINITY,
+                ..d.clone()
+            },
+            "max_time_s",
+        ),
         (
             PlannerConfig {
                 range: -0.5,

@@ -18,7 +18,7 @@ pub mod shortcut;
 pub mod trajectory;
 pub mod validity;
 
-pub use rrt_connect::{rrt_connect, Plan, PlanError, PlannerConfig};
+pub use rrt_connect::{rrt_connect, Plan, PlanError, PlannerConfig, MIN_RESOLUTION};
 pub use trajectory::{RefPoint, Reference, ReferenceError};
 pub use validity::{point_valid, segment_valid};
 

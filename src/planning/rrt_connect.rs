@@ -36,11 +36,16 @@ pub struct PlannerConfig {
     /// Obstacle inflation (m): a point is valid when its clearance is at least this.
     /// Finite, >= 0. Default 0.3 m.
     pub margin: f64,
-    /// Collision-check step and tolerance of [`segment_valid`] (m). Finite, > 0 and
-    /// <= `range`. Default 0.02 m.
+    /// Collision-check step and tolerance of [`segment_valid`] (m). Finite, at least
+    /// [`MIN_RESOLUTION`] (0.1 mm) and <= `range`. Default 0.02 m.
     pub resolution: f64,
     /// `k_max`: maximum number of iterations of the main loop. >= 1. Default 20000.
     pub max_iterations: usize,
+    /// Wall-clock limit (s) on the search: when the trees have not connected after this long,
+    /// planning fails with [`PlanError::TimeLimit`] whatever `max_iterations` says. Finite,
+    /// positive. Default 10 s. Only a run that hits it depends on the machine; every plan that is
+    /// returned is still bit-identical for a seed.
+    pub max_time_s: f64,
     /// Seed of the ChaCha8 sampler; the same seed gives a bit-identical plan. Default 0.
     pub seed: u64,
     /// Whether to post-process the raw path with [`shortcut`]. Default true.
@@ -57,6 +62,7 @@ impl Default for PlannerConfig {
             margin: 0.3,
             resolution: 0.02,
             max_iterations: 20_000,
+            max_time_s: 10.0,
             seed: 0,
             shortcut: true,
             goal_bias: 0.05,
@@ -69,8 +75,9 @@ impl PlannerConfig {
     ///
     /// # Errors
     /// [`PlanError::InvalidConfig`] naming the first offending field and what is allowed:
-    /// `range` finite and > 0 (m); `margin` finite and >= 0 (m); `resolution` finite, > 0 and
-    /// <= `range` (m); `max_iterations` >= 1; `goal_bias` in `[0, 1)`.
+    /// `range` finite and > 0 (m); `margin` finite and >= 0 (m); `resolution` finite, >=
+    /// [`MIN_RESOLUTION`] and <= `range` (m); `max_iterations` >= 1; `max_time_s` finite and > 0
+    /// (s); `goal_bias` in `[0, 1)`.
     pub fn validate(&self) -> Result<(), PlanError> {
         fn bad(field: &'static str, message: String) -> Result<(), PlanError> {
             Err(PlanError::InvalidConfig { field, message })
@@ -87,10 +94,13 @@ impl PlannerConfig {
                 format!("must be finite and >= 0 m, got {}", self.margin),
             );
         }
-        if !(self.resolution.is_finite() && self.resolution > 0.0) {
+        if !(self.resolution.is_finite() && self.resolution >= MIN_RESOLUTION) {
             return bad(
                 "resolution",
-                format!("must be finite and > 0 m, got {}", self.resolution),
+                format!(
+                    "must be finite and >= {MIN_RESOLUTION} m, got {:?}",
+                    self.resolution
+                ),
             );
         }
         if self.resolution > self.range {
@@ -105,6 +115,12 @@ impl PlannerConfig {
         if self.max_iterations == 0 {
             return bad("max_iterations", "must be >= 1, got 0".to_string());
         }
+        if !(self.max_time_s.is_finite() && self.max_time_s > 0.0) {
+            return bad(
+                "max_time_s",
+                format!("must be finite and > 0 s, got {:?}", self.max_time_s),
+            );
+        }
         if !(self.goal_bias.is_finite() && (0.0..1.0).contains(&self.goal_bias)) {
             return bad(
                 "goal_bias",
@@ -115,11 +131,17 @@ impl PlannerConfig {
     }
 }
 
+/// Smallest allowed [`PlannerConfig::resolution`] (m): 0.1 mm. Collision checks are never
+/// finer than this; a finer step would only multiply the clearance queries per segment (a
+/// 1e-300 m step would never finish) without any physical meaning for a vehicle.
+pub const MIN_RESOLUTION: f64 = 1e-4;
+
 /// Why [`rrt_connect()`] returned no plan.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PlanError {
     /// A [`PlannerConfig`] field or the [`Bounds`] is out of its allowed range; `field` names it
-    /// (`"range"`, `"margin"`, `"resolution"`, `"max_iterations"`, `"goal_bias"`, `"bounds"`) and
+    /// (`"range"`, `"margin"`, `"resolution"`, `"max_iterations"`, `"max_time_s"`, `"goal_bias"`,
+    /// `"bounds"`) and
     /// `message` says what is allowed and what was given.
     #[error("invalid planner configuration: `{field}` {message}")]
     InvalidConfig {
@@ -153,11 +175,48 @@ pub enum PlanError {
     /// The trees did not connect within `max_iterations` (`k_max`) iterations: the goal may be
     /// unreachable, or the free space too narrow for `margin` + `resolution`, or `k_max` too
     /// small.
-    #[error("no path found in {iterations} iterations")]
+    #[error("no path found in {iterations} iterations ({vertices} tree vertices)")]
     NoPath {
         /// Iterations run (= `max_iterations`).
         iterations: usize,
+        /// Vertices in both trees when it gave up, roots included.
+        vertices: usize,
     },
+    /// The trees did not connect within the wall-clock limit `planner.max_time_s`.
+    #[error(
+        "no path found within `planner.max_time_s` = {limit_s} s ({iterations} iterations, \
+         {vertices} tree vertices)"
+    )]
+    TimeLimit {
+        /// The limit [`PlannerConfig::max_time_s`] (s).
+        limit_s: f64,
+        /// Iterations run before the limit was hit.
+        iterations: usize,
+        /// Vertices in both trees when it gave up, roots included.
+        vertices: usize,
+    },
+}
+
+impl PlanError {
+    /// Iterations of the main loop run before the failure: 0 when the inputs were refused before
+    /// the search started.
+    pub fn iterations(&self) -> usize {
+        match *self {
+            PlanError::NoPath { iterations, .. } | PlanError::TimeLimit { iterations, .. } => {
+                iterations
+            }
+            _ => 0,
+        }
+    }
+
+    /// Vertices in both trees at the failure, roots included: 0 when the inputs were refused
+    /// before the search started.
+    pub fn vertices(&self) -> usize {
+        match *self {
+            PlanError::NoPath { vertices, .. } | PlanError::TimeLimit { vertices, .. } => vertices,
+            _ => 0,
+        }
+    }
 }
 
 /// Result of [`rrt_connect()`].
@@ -404,7 +463,8 @@ impl<C: ClearanceQuery + ?Sized> Ctx<'_, C> {
 ///   [`Bounds::validate`];
 /// * [`PlanError::StartOutOfBounds`] / [`PlanError::GoalOutOfBounds`];
 /// * [`PlanError::InvalidStart`] / [`PlanError::InvalidGoal`] — clearance below `cfg.margin`;
-/// * [`PlanError::NoPath`] — no connection within `cfg.max_iterations` iterations.
+/// * [`PlanError::NoPath`] — no connection within `cfg.max_iterations` iterations;
+/// * [`PlanError::TimeLimit`] — no connection within `cfg.max_time_s` seconds.
 pub fn rrt_connect<C: ClearanceQuery + ?Sized>(
     world: &C,
     bounds: &Bounds,
@@ -448,6 +508,14 @@ pub fn rrt_connect<C: ClearanceQuery + ?Sized>(
     let mut trees = [Tree::new(start), Tree::new(goal)];
     let mut a = 0;
     for k in 1..=cfg.max_iterations {
+        // Reading the clock costs ~25 ns: every 64 iterations is often enough for any limit.
+        if k % 64 == 0 && t0.elapsed().as_secs_f64() > cfg.max_time_s {
+            return Err(PlanError::TimeLimit {
+                limit_s: cfg.max_time_s,
+                iterations: k - 1,
+                vertices: trees[0].len() + trees[1].len(),
+            });
+        }
         let b = 1 - a;
         let q_rand = if rng.random::<f64>() < cfg.goal_bias {
             trees[b].root()
@@ -499,5 +567,6 @@ pub fn rrt_connect<C: ClearanceQuery + ?Sized>(
     }
     Err(PlanError::NoPath {
         iterations: cfg.max_iterations,
+        vertices: trees[0].len() + trees[1].len(),
     })
 }
