@@ -3,6 +3,7 @@
 //!
 //! ```text
 //! cargo run --release --example plan_bench -- SCENE.toml [--trials N] [--seed S] [--quiet]
+//!     [--fingerprint]
 //! ```
 //!
 //! Trial `k` plans with seed `S + k` (S defaults to the scene's `planner.seed`) using the scene's
@@ -10,7 +11,9 @@
 //! margin and resolution. Per-trial lines (unless `--quiet`) and `SUMMARY` lines with medians are
 //! printed in the same units as OMPL's harness (seconds, metres). Every path is re-checked at
 //! 1 mm: the smallest clearance minus margin found is printed as `min_clear` (m, >= 0 means the
-//! margin holds at the re-check).
+//! margin holds at the re-check). `--fingerprint` adds a line with an FNV-1a hash of the bits of
+//! every raw and shortcut path, so that a change meant to leave the paths alone can be checked
+//! to do so on any scene.
 
 use quadnav::math::Vec3;
 use quadnav::planning::shortcut::{path_length, shortcut};
@@ -31,6 +34,18 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// FNV-1a over the bits of every coordinate of `path`, folded into `h`.
+fn fold_hash(mut h: u64, path: &[Vec3]) -> u64 {
+    for p in path {
+        for x in p.to_array() {
+            for b in x.to_bits().to_le_bytes() {
+                h = (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3);
+            }
+        }
+    }
+    h
+}
+
 /// Smallest clearance (m) along the polyline, sampled every `step` m.
 fn min_clearance<C: ClearanceQuery>(world: &C, path: &[Vec3], step: f64) -> f64 {
     let mut worst = f64::INFINITY;
@@ -49,6 +64,8 @@ fn main() -> Result<(), String> {
     let mut trials = 200u64;
     let mut seed = None;
     let mut quiet = false;
+    let mut fingerprint = false;
+    let (mut h_raw, mut h_cut) = (0xcbf2_9ce4_8422_2325_u64, 0xcbf2_9ce4_8422_2325_u64);
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = |name: &str| {
@@ -61,6 +78,7 @@ fn main() -> Result<(), String> {
             "--trials" => trials = value("--trials")?,
             "--seed" => seed = Some(value("--seed")?),
             "--quiet" => quiet = true,
+            "--fingerprint" => fingerprint = true,
             _ if file.is_none() => file = Some(a.clone()),
             _ => return Err(format!("unexpected argument {a}")),
         }
@@ -98,6 +116,8 @@ fn main() -> Result<(), String> {
         );
         let dt_cut = t1.elapsed().as_secs_f64();
         let (lr, lc) = (path_length(&plan.raw_path), path_length(&cut));
+        h_raw = fold_hash(h_raw, &plan.raw_path);
+        h_cut = fold_hash(h_cut, &cut);
         clear_raw = clear_raw.min(min_clearance(&known, &plan.raw_path, 1e-3) - cfg.margin);
         clear_cut = clear_cut.min(min_clearance(&known, &cut, 1e-3) - cfg.margin);
         if !quiet {
@@ -131,5 +151,8 @@ fn main() -> Result<(), String> {
         median(&mut t_cut),
         clear_cut
     );
+    if fingerprint {
+        println!("FINGERPRINT raw={h_raw:016x} shortcut={h_cut:016x}");
+    }
     Ok(())
 }
