@@ -29,6 +29,7 @@
 
 pub mod control;
 pub mod experiment;
+pub mod generate;
 pub mod math;
 pub mod output;
 pub mod planning;

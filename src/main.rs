@@ -121,6 +121,22 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         plot: Option<PathBuf>,
     },
+    /// Generate one random scene of a family as a scene file (see `quadnav generate --help`).
+    #[command(long_about = GENERATE_HELP.as_str())]
+    Generate {
+        /// Family: forest, corridor, windows, warehouse, crossing, head_on, gust or mixed.
+        #[arg(default_value = "mixed")]
+        family: String,
+        /// Seed: the same family, parameters and seed give the same file.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A family parameter, e.g. `--set forest.density=0.3` (see the list above).
+        #[arg(long = "set", value_name = "FAMILY.PARAM=VALUE")]
+        set: Vec<String>,
+        /// Write the scene to FILE instead of standard output.
+        #[arg(long, short, value_name = "FILE")]
+        out: Option<PathBuf>,
+    },
     /// List the built-in scenes.
     Scenes,
     /// Scene files.
@@ -138,6 +154,9 @@ enum SceneAction {
         name: String,
     },
 }
+
+static GENERATE_HELP: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(quadnav::generate::help);
 
 fn load(args: &SceneArgs) -> Result<Scene, String> {
     let mut sets = args.set.clone();
@@ -200,6 +219,13 @@ fn main() -> ExitCode {
             json,
             plot,
         }) => plan(&scene, trials, json, plot.as_deref(), quiet),
+        Some(Command::Generate {
+            family,
+            seed,
+            set,
+            out,
+        }) => quadnav::generate::command_line(&family, seed, &set, out.as_deref(), quiet)
+            .map_err(|e| e.to_string()),
         Some(Command::Scenes) => {
             for (name, text) in scene::BUILTIN {
                 let desc = text
