@@ -27,6 +27,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod campaign;
 pub mod control;
 pub mod experiment;
 pub mod generate;

@@ -137,6 +137,64 @@ enum Command {
         #[arg(long, short, value_name = "FILE")]
         out: Option<PathBuf>,
     },
+    /// Run a seeded Monte Carlo campaign over generated scenes (or scene files).
+    Campaign {
+        /// Scene family (forest, corridor, windows, warehouse, crossing, head_on, gust, mixed).
+        #[arg(long)]
+        family: Option<String>,
+        /// Fly these scene files instead of a family: a folder of .toml files, a file, or a
+        /// pattern such as `scenes/*.toml`; scene i is file i mod files, planner seed from (S, i).
+        #[arg(long, value_name = "DIR_OR_GLOB")]
+        scenes: Option<String>,
+        /// Number of scenes (required with a family; default: the number of scene files).
+        #[arg(long)]
+        count: Option<u64>,
+        /// Comma-separated controllers.
+        #[arg(long, value_delimiter = ',', default_value = "se3,vrf")]
+        controllers: Vec<String>,
+        /// Campaign seed S: scene i is generated from (S, i).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: all cores); results do not depend on it.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder.
+        #[arg(long, default_value = "campaign-out")]
+        out: PathBuf,
+        /// A family parameter (`forest.density=0.3`) or a scene field for every scene
+        /// (`control.vrf.k_r=4`, `planner.shortcut=false`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Sweep a scene field over values: `--sweep control.vrf.k_m=1,2,3`; several sweeps fly
+        /// the full grid.
+        #[arg(long, value_name = "KEY=V1,V2,...")]
+        sweep: Vec<String>,
+        /// Run only slice K of N (`3/8`), or `auto` from SLURM_ARRAY_TASK_ID/COUNT or
+        /// JOB_COMPLETION_INDEX (with --shard-count).
+        #[arg(long, value_name = "K/N|auto")]
+        shard: Option<String>,
+        /// Number of shards with `--shard auto` under a Kubernetes Indexed Job.
+        #[arg(long, value_name = "N")]
+        shard_count: Option<u64>,
+        /// Also write every flight's per-step CSV log under DIR/logs/.
+        #[arg(long)]
+        keep_logs: bool,
+        /// Write no campaign.html or figures.
+        #[arg(long)]
+        no_report: bool,
+    },
+    /// Merge the shard folders of one campaign into the unsharded campaign's files.
+    Merge {
+        /// Shard folders (any order).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Write no campaign.html or figures.
+        #[arg(long)]
+        no_report: bool,
+    },
     /// List the built-in scenes.
     Scenes,
     /// Scene files.
@@ -226,6 +284,74 @@ fn main() -> ExitCode {
             out,
         }) => quadnav::generate::command_line(&family, seed, &set, out.as_deref(), quiet)
             .map_err(|e| e.to_string()),
+        Some(Command::Campaign {
+            family,
+            scenes,
+            count,
+            controllers,
+            seed,
+            jobs,
+            out,
+            set,
+            sweep,
+            shard,
+            shard_count,
+            keep_logs,
+            no_report,
+        }) => (|| {
+            let request = quadnav::campaign::Request {
+                family,
+                scenes,
+                count,
+                controllers,
+                seed,
+                set,
+                sweep,
+            };
+            let def =
+                quadnav::campaign::Definition::from_request(&request).map_err(|e| e.to_string())?;
+            let env = |k: &str| std::env::var(k).ok();
+            let shard = shard
+                .map(|s| quadnav::campaign::Shard::parse(&s, shard_count, &env))
+                .transpose()
+                .map_err(|e| e.to_string())?;
+            if jobs == Some(0) {
+                return Err("--jobs: must be at least 1".to_string());
+            }
+            let opts = quadnav::campaign::RunOptions {
+                out,
+                jobs,
+                shard,
+                quiet,
+                keep_logs,
+            };
+            let r = quadnav::campaign::run(&def, &opts).map_err(|e| e.to_string())?;
+            campaign_outputs(&r.dir, &r.summary, no_report, quiet)?;
+            if !quiet {
+                println!(
+                    "{} flights in {:.1} s ({:.1} flights/s, {} jobs{})",
+                    r.flights_run,
+                    r.wall_s,
+                    r.flights_run as f64 / r.wall_s.max(1e-9),
+                    r.jobs,
+                    if r.resumed_at > 0 && r.flights_run > 0 {
+                        format!(", resumed at scene {}", r.resumed_at)
+                    } else {
+                        String::new()
+                    }
+                );
+            }
+            Ok(())
+        })(),
+        Some(Command::Merge {
+            dirs,
+            out,
+            no_report,
+        }) => (|| {
+            let summary =
+                quadnav::campaign::merge::merge(&dirs, &out).map_err(|e| e.to_string())?;
+            campaign_outputs(&out, &summary, no_report, quiet)
+        })(),
         Some(Command::Scenes) => {
             for (name, text) in scene::BUILTIN {
                 let desc = text
@@ -256,6 +382,27 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// The campaign report and the printed table of a finished campaign or merge.
+fn campaign_outputs(
+    dir: &Path,
+    summary: &quadnav::campaign::summary::CampaignSummary,
+    no_report: bool,
+    quiet: bool,
+) -> Result<(), String> {
+    if !no_report {
+        let page =
+            report::campaign::write_campaign_report(dir, summary).map_err(|e| e.to_string())?;
+        if !quiet {
+            println!("report: {}", page.display());
+        }
+    }
+    if !quiet {
+        print!("{}", quadnav::campaign::summary::table(summary));
+        println!("written to {}", dir.display());
+    }
+    Ok(())
 }
 
 fn default_run(quiet: bool) -> Result<(), String> {

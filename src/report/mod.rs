@@ -19,6 +19,7 @@
 //! embedded in the binary, `png` and `gif` encoders. Every file is written atomically.
 
 mod animation;
+pub mod campaign;
 mod figures;
 mod html;
 pub mod progress;

@@ -1,0 +1,307 @@
+//! `campaign.json`: the definition and the statistics per controller × sweep point × family,
+//! computed from the rows of `flights.csv` (so a merged campaign gives the same bytes as an
+//! unsharded one).
+//!
+//! Figures of a group (every figure over its flown flights; `plan_failed` rows are counted
+//! apart and in `outcomes`):
+//! - `flights`: flights flown; `flights_with_contact`: those with at least one obstacle contact
+//!   episode (ground contacts excluded);
+//! - `collision_free`: flights without obstacle contact, their rate and its exact two-sided
+//!   Clopper–Pearson 95 % interval; `contact_rate_upper95`: the one-sided 95 % upper bound on
+//!   the contact rate;
+//! - `goal_reached`: likewise for flights that ended at the goal;
+//! - `contact_episodes_per_flight`: mean obstacle contact episodes per flight;
+//! - `min_eta_min_m`: median and 5th percentile over flights of the flight's smallest η_min
+//!   (type-7 quantiles, flights without obstacles left out);
+//! - `median_time_to_goal_s`: over the flights that reached the goal;
+//! - `outcomes`: count per outcome (`plan_failed` included);
+//! - `worst`: the [`WORST`] flights of lowest min η_min, each with the command that re-flies it.
+
+use super::rows::FlightRow;
+use super::stats::{clopper_pearson, quantile, upper_bound};
+use super::{refly_command, Definition};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Flights listed in `worst` per group.
+pub const WORST: usize = 5;
+
+/// Confidence of every interval and bound.
+pub const CONFIDENCE: f64 = 0.95;
+
+/// The contents of `campaign.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CampaignSummary {
+    /// The campaign's definition.
+    pub definition: Definition,
+    /// Confidence level of the intervals (0.95).
+    pub confidence: f64,
+    /// Scenes in the file.
+    pub scenes: u64,
+    /// Scenes whose reference could not be planned.
+    pub scenes_plan_failed: u64,
+    /// Rows of `flights.csv`.
+    pub rows: u64,
+    /// One entry per controller × sweep point × family (`all` first, then each family when
+    /// there are several).
+    pub groups: Vec<Group>,
+}
+
+/// A count, its rate and the rate's exact two-sided 95 % interval.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Rate {
+    /// Flights counted.
+    pub count: u64,
+    /// `count / flights`; `None` without flights.
+    pub rate: Option<f64>,
+    /// Clopper–Pearson 95 % interval `[lower, upper]`.
+    pub ci95: [f64; 2],
+}
+
+impl Rate {
+    fn new(count: u64, n: u64) -> Rate {
+        let (lo, hi) = clopper_pearson(count, n, CONFIDENCE);
+        Rate {
+            count,
+            rate: (n > 0).then(|| count as f64 / n as f64),
+            ci95: [lo, hi],
+        }
+    }
+}
+
+/// Median and 5th percentile (m).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EtaFigures {
+    /// Median of the flights' min η_min (m).
+    pub median: Option<f64>,
+    /// 5th percentile (m).
+    pub p05: Option<f64>,
+}
+
+/// One of the worst flights of a group.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Worst {
+    /// Scene index.
+    pub scene_index: u64,
+    /// Scene name.
+    pub scene: String,
+    /// Family.
+    pub family: String,
+    /// Scene seed.
+    pub scene_seed: u64,
+    /// min η_min (m).
+    pub min_eta_min_m: f64,
+    /// Outcome.
+    pub outcome: String,
+    /// Shell command that re-flies it.
+    pub command: String,
+}
+
+/// The statistics of one controller × sweep point × family.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Group {
+    /// Controller.
+    pub controller: String,
+    /// Sweep point label (empty without sweeps).
+    pub sweep: String,
+    /// Family, or `all`.
+    pub family: String,
+    /// Flights flown.
+    pub flights: u64,
+    /// Rows with outcome `plan_failed`.
+    pub plan_failed: u64,
+    /// Flights with at least one obstacle contact.
+    pub flights_with_contact: u64,
+    /// Flights without obstacle contact.
+    pub collision_free: Rate,
+    /// One-sided 95 % upper bound on the contact rate.
+    pub contact_rate_upper95: f64,
+    /// Flights that ended at the goal.
+    pub goal_reached: Rate,
+    /// Mean obstacle contact episodes per flight.
+    pub contact_episodes_per_flight: Option<f64>,
+    /// min η_min figures (m).
+    pub min_eta_min_m: EtaFigures,
+    /// Median time to goal over flights that reached it (s).
+    pub median_time_to_goal_s: Option<f64>,
+    /// Rows per outcome.
+    pub outcomes: BTreeMap<String, u64>,
+    /// Lowest min η_min first.
+    pub worst: Vec<Worst>,
+}
+
+#[derive(Default)]
+struct Acc {
+    flights: u64,
+    plan_failed: u64,
+    with_contact: u64,
+    reached: u64,
+    episodes: u64,
+    etas: Vec<f64>,
+    ttg: Vec<f64>,
+    outcomes: BTreeMap<String, u64>,
+    worst: Vec<(f64, FlightRow)>,
+}
+
+impl Acc {
+    fn add(&mut self, r: &FlightRow) {
+        *self.outcomes.entry(r.outcome.clone()).or_default() += 1;
+        let Some(f) = &r.flown else {
+            self.plan_failed += 1;
+            return;
+        };
+        self.flights += 1;
+        self.episodes += f.contacts;
+        if f.contacts > 0 {
+            self.with_contact += 1;
+        }
+        if f.reached_goal {
+            self.reached += 1;
+            if let Some(t) = f.time_to_goal_s {
+                self.ttg.push(t);
+            }
+        }
+        if let Some(e) = f.min_eta_min_m {
+            self.etas.push(e);
+            // Keep the WORST lowest; ties go to the earlier scene (rows arrive in order).
+            let pos = self.worst.partition_point(|(w, _)| *w <= e);
+            if pos < WORST {
+                self.worst.insert(pos, (e, r.clone()));
+                self.worst.truncate(WORST);
+            }
+        }
+    }
+
+    fn finish(mut self, def: &Definition, controller: &str, sweep: &str, family: &str) -> Group {
+        self.etas.sort_by(f64::total_cmp);
+        self.ttg.sort_by(f64::total_cmp);
+        let n = self.flights;
+        Group {
+            controller: controller.to_string(),
+            sweep: sweep.to_string(),
+            family: family.to_string(),
+            flights: n,
+            plan_failed: self.plan_failed,
+            flights_with_contact: self.with_contact,
+            collision_free: Rate::new(n - self.with_contact, n),
+            contact_rate_upper95: upper_bound(self.with_contact, n, CONFIDENCE),
+            goal_reached: Rate::new(self.reached, n),
+            contact_episodes_per_flight: (n > 0).then(|| self.episodes as f64 / n as f64),
+            min_eta_min_m: EtaFigures {
+                median: quantile(&self.etas, 0.5),
+                p05: quantile(&self.etas, 0.05),
+            },
+            median_time_to_goal_s: quantile(&self.ttg, 0.5),
+            outcomes: self.outcomes,
+            worst: self
+                .worst
+                .into_iter()
+                .map(|(e, r)| Worst {
+                    command: refly_command(
+                        def,
+                        r.scene_seed,
+                        r.scene_index,
+                        &r.controller,
+                        &r.sweep,
+                    ),
+                    scene_index: r.scene_index,
+                    scene: r.scene,
+                    family: r.family,
+                    scene_seed: r.scene_seed,
+                    min_eta_min_m: e,
+                    outcome: r.outcome,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The statistics of `rows` (in scene order) for `def`.
+pub fn summarize(def: &Definition, rows: impl IntoIterator<Item = FlightRow>) -> CampaignSummary {
+    let mut accs: BTreeMap<(String, String, String), Acc> = BTreeMap::new();
+    let mut families = std::collections::BTreeSet::new();
+    let (mut n_rows, mut scenes, mut failed) = (0u64, 0u64, 0u64);
+    let mut last_scene = None;
+    for r in rows {
+        n_rows += 1;
+        if last_scene != Some(r.scene_index) {
+            last_scene = Some(r.scene_index);
+            scenes += 1;
+            if r.flown.is_none() {
+                failed += 1;
+            }
+        }
+        families.insert(r.family.clone());
+        for fam in ["all".to_string(), r.family.clone()] {
+            accs.entry((r.controller.clone(), r.sweep.clone(), fam))
+                .or_default()
+                .add(&r);
+        }
+    }
+    let mut fams = vec!["all".to_string()];
+    if families.len() > 1 {
+        fams.extend(families.iter().cloned());
+    }
+    let mut groups = Vec::new();
+    for c in &def.controllers {
+        for p in def.sweep_points() {
+            let label = Definition::sweep_label(&p);
+            for f in &fams {
+                let acc = accs
+                    .remove(&(c.clone(), label.clone(), f.clone()))
+                    .unwrap_or_default();
+                groups.push(acc.finish(def, c, &label, f));
+            }
+        }
+    }
+    CampaignSummary {
+        definition: def.clone(),
+        confidence: CONFIDENCE,
+        scenes,
+        scenes_plan_failed: failed,
+        rows: n_rows,
+        groups,
+    }
+}
+
+/// A rate and its interval as `0.973 [0.961, 0.982]` (`-` without flights).
+pub fn fmt_rate(r: &Rate) -> String {
+    match r.rate {
+        Some(x) => format!("{x:.3} [{:.3}, {:.3}]", r.ci95[0], r.ci95[1]),
+        None => "-".to_string(),
+    }
+}
+
+/// The statistics as a text table, one line per group.
+pub fn table(s: &CampaignSummary) -> String {
+    let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
+    let mut out = format!(
+        "{:<8} {:<24} {:<10} {:>7} {:>6} {:<24} {:>9} {:<24} {:>9} {:>9}\n",
+        "ctrl",
+        "sweep",
+        "family",
+        "flights",
+        "no_plan",
+        "collision-free [95% CI]",
+        "contact<=",
+        "goal reached [95% CI]",
+        "eta_med_m",
+        "eta_p05_m"
+    );
+    for g in &s.groups {
+        out.push_str(&format!(
+            "{:<8} {:<24} {:<10} {:>7} {:>6} {:<24} {:>9.4} {:<24} {:>9} {:>9}\n",
+            g.controller,
+            if g.sweep.is_empty() { "-" } else { &g.sweep },
+            g.family,
+            g.flights,
+            g.plan_failed,
+            fmt_rate(&g.collision_free),
+            g.contact_rate_upper95,
+            fmt_rate(&g.goal_reached),
+            opt(g.min_eta_min_m.median),
+            opt(g.min_eta_min_m.p05)
+        ));
+    }
+    out
+}
