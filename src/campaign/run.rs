@@ -310,6 +310,7 @@ fn append(path: &Path, text: &str, sync: bool) -> Result<(), CampaignError> {
 
 /// A progress bar over flights with flights/s and ETA; hidden when `quiet` or when standard
 /// error is not a terminal.
+#[cfg(feature = "report")]
 fn progress(total: u64, done: u64, quiet: bool) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
     if quiet || !std::io::stderr().is_terminal() {
@@ -324,6 +325,22 @@ fn progress(total: u64, done: u64, quiet: bool) -> indicatif::ProgressBar {
     bar.set_position(done);
     bar.reset_eta();
     bar
+}
+
+/// Without the `report` feature (no indicatif) a campaign shows no progress bar.
+#[cfg(not(feature = "report"))]
+fn progress(_total: u64, _done: u64, _quiet: bool) -> NoProgress {
+    NoProgress
+}
+
+/// The progress bar of a lean build: does nothing.
+#[cfg(not(feature = "report"))]
+struct NoProgress;
+
+#[cfg(not(feature = "report"))]
+impl NoProgress {
+    fn inc(&self, _n: u64) {}
+    fn finish_and_clear(&self) {}
 }
 
 /// Runs (or resumes) a campaign into `opts.out` and writes `flights.csv`, `campaign.json`,
