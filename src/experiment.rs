@@ -10,7 +10,11 @@ use crate::world::Motion;
 
 /// Why a scene could not be prepared for flight.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum PrepareError {
+    /// The scene does not pass [`Scene::validate`].
+    #[error("{0}")]
+    Invalid(#[from] crate::scene::SceneError),
     /// The planner failed.
     #[error("scene `{scene}`: planning failed: {source}")]
     Plan {
@@ -44,8 +48,10 @@ pub struct Prepared {
     pub safety: SafetyConditions,
 }
 
-/// Plans the scene's reference with its planner settings (seeded from `scene.planner.seed`).
+/// Validates the scene ([`Scene::validate`]), plans its reference with its planner settings
+/// (seeded from `scene.planner.seed`), times it and anchors the crossing obstacles to it.
 pub fn prepare(mut scene: Scene) -> Result<Prepared, PrepareError> {
+    scene.validate()?;
     let plan = rrt_connect(
         &scene.world.known(),
         &scene.bounds,

@@ -38,6 +38,10 @@ struct SceneArgs {
     /// Planner seed (same as `--set planner.seed=S`).
     #[arg(long)]
     seed: Option<u64>,
+    /// Allow a run above the default budget (physics steps, log rows, planner checks), up to
+    /// the ceiling documented in the README ("Scene files").
+    #[arg(long)]
+    allow_long: bool,
 }
 
 /// What `run` and `compare` draw after writing their outputs.
@@ -221,7 +225,12 @@ fn load(args: &SceneArgs) -> Result<Scene, String> {
     if let Some(s) = args.seed {
         sets.push(format!("planner.seed={s}"));
     }
-    scene::load(&args.scene, &sets).map_err(|e| e.to_string())
+    let limits = if args.allow_long {
+        scene::Limits::LONG
+    } else {
+        scene::Limits::DEFAULT
+    };
+    scene::load_with(&args.scene, &sets, limits).map_err(|e| e.to_string())
 }
 
 fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>, String> {
@@ -410,13 +419,7 @@ fn default_run(quiet: bool) -> Result<(), String> {
     let opts = ReportOptions::default();
     let scenes = scene::BUILTIN
         .iter()
-        .map(|(name, _)| {
-            load(&SceneArgs {
-                scene: name.to_string(),
-                set: Vec::new(),
-                seed: None,
-            })
-        })
+        .map(|(name, _)| Scene::builtin(name).map_err(|e| e.to_string()))
         .collect::<Result<Vec<Scene>, String>>()?;
     let total = scenes.iter().map(|s| s.controllers.len() as u64).sum();
     let progress = Progress::new(total, !quiet);

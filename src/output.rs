@@ -114,7 +114,9 @@ struct PlanFile<'a> {
 }
 
 /// Writes a comparison of one scene under `dir/<scene>/`: `<controller>.csv` per flight,
-/// `summary.json`, `plan.json` and the effective `scene.toml`. Returns the folder.
+/// `summary.json`, `plan.json` and the effective `scene.toml` ([`crate::scene::Scene::to_toml`]:
+/// every field written out, so the scene flies again from it however it was built). Returns
+/// the folder.
 pub fn write_comparison(
     dir: &Path,
     prepared: &Prepared,
@@ -147,7 +149,11 @@ pub fn write_comparison(
         path: p.path.iter().map(|v| v.to_array()).collect(),
     };
     write_atomic(&scene_dir.join("plan.json"), to_json(&plan).as_bytes())?;
-    let scene_text = toml::to_string(&prepared.scene.table).unwrap_or_default();
+    // Every field written out: a scene built in code can be flown again from its folder.
+    let scene_text = prepared.scene.to_toml().map_err(|e| OutputError {
+        path: scene_dir.join("scene.toml"),
+        source: std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string()),
+    })?;
     write_atomic(&scene_dir.join("scene.toml"), scene_text.as_bytes())?;
     Ok(scene_dir)
 }

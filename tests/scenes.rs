@@ -292,7 +292,11 @@ fn err(text: &str, sets: &[&str]) -> (String, String) {
             field,
             message,
         }) => {
-            assert_eq!(file, "bad.toml");
+            // A problem caused by an override names the override, else the file.
+            assert!(
+                file == "bad.toml" || sets.iter().any(|s| file == format!("--set {s}")),
+                "{file}"
+            );
             (field, message)
         }
         Err(e) => panic!("unexpected error kind: {e}"),
@@ -313,7 +317,7 @@ fn each_kind_of_malformed_scene_names_its_field() {
     let cases: &[(&[&str], &str, &str)] = &[
         (&["durration=3"], "", "durration"),
         (&["duration=\"ten\""], "duration", "f64"),
-        (&["duration=-1"], "duration", "> 0"),
+        (&["duration=-1"], "duration", "[0.1, 100000] s"),
         (&["goal=[9.0, 1.0, 1.0]"], "goal", "bounds"),
         (&["start=[2.5, 2.5, 1.0]"], "start", "margin"),
         (&["bounds.min=[6.0, 0.0, 0.0]"], "bounds", "min"),
@@ -353,14 +357,14 @@ fn each_kind_of_malformed_scene_names_its_field() {
             "sim.control_rate_hz",
             "multiple",
         ),
-        (&["vehicle.mass=0.0"], "vehicle.mass", "> 0"),
+        (&["vehicle.mass=0.0"], "vehicle.mass", "[0.001, 1000] kg"),
         (&["vehicle.max_thrust=2.0"], "vehicle.max_thrust", "weight"),
         (
             &["control.impedance.virtual_mass=0.4"],
             "control.impedance.virtual_mass",
             "exceed",
         ),
-        (&["control.vrf.k_m=-1.0"], "control.vrf.k_m", ">= 0"),
+        (&["control.vrf.k_m=-1.0"], "control.vrf.k_m", "[0, 1000]"),
         (&["control.max_tilt_deg=95.0"], "control.max_tilt_deg", "90"),
         (&["control.pd.kp=[1.0, 2.0]"], "control.pd.kp", ""),
         (&["name=\"a/b\""], "name", "letters"),

@@ -15,7 +15,7 @@ use crate::math::{Quat, Vec3};
 use crate::planning::ClearanceQuery;
 
 /// One obstacle: a union of convex primitives that moves as one rigid translation.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Obstacle {
     /// Name from the scene file (used in logs and errors).
     pub name: String,
@@ -184,7 +184,7 @@ impl Obstacle {
 }
 
 /// What [`Obstacle`] precomputes per part.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct PartCache {
     lo: Vec3,
     hi: Vec3,
@@ -215,7 +215,7 @@ pub struct BodyDistance {
 }
 
 /// All obstacles of a scene.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct World {
     /// The obstacles, in scene order.
     pub obstacles: Vec<Obstacle>,

@@ -26,7 +26,7 @@ pub struct SignedDistance {
 }
 
 /// A convex primitive placed in the world (at rest; motions translate it).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Primitive {
     /// Box with centre (m), half extents (m) and yaw about world z (rad).
     Cuboid {

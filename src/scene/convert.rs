@@ -1,0 +1,684 @@
+//! Between the TOML form ([`SceneSpec`]) and the typed [`Scene`]: the structural checks only a
+//! file can fail (unknown shape or motion kind, a field that does not belong to its shape,
+//! a required field missing, shape sizes before a box with a hole is cut into boxes); every
+//! range is checked on the [`Scene`] by [`super::validate`].
+
+use super::spec::{DisturbanceSpec, MotionSpec, ObstacleSpec, SceneSpec, SimSpec, VehicleSpec};
+use super::validate::{limits::*, Checks, Limits};
+use super::{Scene, SceneError};
+use crate::control::ControllerKind;
+use crate::math::Vec3;
+use crate::sim::{Disturbance, SimConfig};
+use crate::vehicle::{MixerConfig, VehicleParams};
+use crate::world::{Motion, Obstacle, Primitive, World};
+
+fn vec3(a: [f64; 3]) -> Vec3 {
+    Vec3::from_array(a)
+}
+
+fn invalid(file: &str, field: impl Into<String>, message: impl Into<String>) -> SceneError {
+    SceneError::Invalid {
+        file: file.to_string(),
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+/// The typed scene of a spec, or `None` with the structural problems pushed into `ck`.
+pub(crate) fn from_spec(
+    spec: SceneSpec,
+    file: &str,
+    table: toml::Table,
+    ck: &mut Checks,
+) -> Option<Scene> {
+    let mut controllers = Vec::new();
+    for (i, c) in spec.controllers.iter().enumerate() {
+        match c.parse::<ControllerKind>() {
+            Ok(k) => controllers.push(k),
+            Err(e) => ck.push(format!("controllers[{i}]"), e.to_string()),
+        }
+    }
+    if !(spec.yaw_deg.is_finite() && spec.yaw_deg.abs() <= 360.0) {
+        ck.push(
+            "yaw_deg",
+            format!("must be in [-360, 360] deg, got {}", spec.yaw_deg),
+        );
+    }
+    let s = &spec.sim;
+    let sim = SimConfig {
+        physics_rate_hz: s.physics_rate_hz,
+        control_rate_hz: s.control_rate_hz,
+        settle_time_s: s.settle_time_s,
+        sensing_range_m: s.sensing_range_m,
+        goal_tolerance_m: s.goal_tolerance_m,
+        divergence_distance_m: s.divergence_distance_m,
+        max_speed_mps: s.max_speed_mps,
+        mixer: s.mixer.then_some(MixerConfig {
+            arm_length: s.arm_length_m,
+            yaw_coefficient: s.yaw_coefficient_m,
+            max_rotor_thrust: s.max_rotor_thrust_n,
+        }),
+    };
+    let v = &spec.vehicle;
+    let vehicle = VehicleParams {
+        mass: v.mass,
+        inertia: vec3(v.inertia),
+        body_size: vec3(v.body_size),
+        max_thrust: v.max_thrust,
+    };
+    let disturbances = spec
+        .disturbances
+        .iter()
+        .map(|d| Disturbance {
+            start: d.start,
+            end: d.end,
+            force: vec3(d.force),
+        })
+        .collect();
+    let mut obstacles = Vec::new();
+    if spec.obstacles.len() > OBSTACLES_MAX {
+        ck.push(
+            "obstacle",
+            format!(
+                "at most {OBSTACLES_MAX} obstacles, got {}",
+                spec.obstacles.len()
+            ),
+        );
+    } else {
+        for (i, o) in spec.obstacles.iter().enumerate() {
+            match build_obstacle(file, i, o) {
+                Ok(ob) => obstacles.push(ob),
+                Err(e) => ck.push_error(e),
+            }
+        }
+    }
+    if !ck.is_empty() {
+        return None;
+    }
+    Some(Scene {
+        name: spec.name,
+        description: spec.description,
+        source: file.to_string(),
+        bounds: spec.bounds,
+        start: vec3(spec.start),
+        goal: vec3(spec.goal),
+        yaw: spec.yaw_deg.to_radians(),
+        duration: spec.duration,
+        controllers,
+        planner: spec.planner,
+        sim,
+        vehicle,
+        control: spec.control,
+        disturbances,
+        world: World::new(obstacles),
+        table,
+        limits: Limits::DEFAULT,
+    })
+}
+
+/// Fields each shape accepts.
+fn shape_fields(shape: &str) -> Option<&'static [&'static str]> {
+    Some(match shape {
+        "box" => &["center", "size", "yaw_deg"],
+        "sphere" => &["center", "radius"],
+        "cylinder" => &["center", "radius", "height"],
+        "box_with_hole" => &["center", "size", "yaw_deg", "hole_size", "hole_center"],
+        "compound" => &["parts"],
+        _ => return None,
+    })
+}
+
+fn present_fields(o: &ObstacleSpec) -> Vec<&'static str> {
+    [
+        ("center", o.center.is_some()),
+        ("size", o.size.is_some()),
+        ("yaw_deg", o.yaw_deg.is_some()),
+        ("radius", o.radius.is_some()),
+        ("height", o.height.is_some()),
+        ("hole_size", o.hole_size.is_some()),
+        ("hole_center", o.hole_center.is_some()),
+        ("parts", o.parts.is_some()),
+    ]
+    .into_iter()
+    .filter(|(_, p)| *p)
+    .map(|(n, _)| n)
+    .collect()
+}
+
+fn build_obstacle(f: &str, i: usize, o: &ObstacleSpec) -> Result<Obstacle, SceneError> {
+    let field = format!("obstacle[{i}]");
+    let mut parts = Vec::new();
+    shape_primitives(f, &field, o, true, &mut parts)?;
+    let motion = match &o.motion {
+        None => Motion::Static,
+        Some(m) => build_motion(f, &format!("{field}.motion"), m)?,
+    };
+    let name = o.name.clone().unwrap_or_else(|| format!("obstacle-{i}"));
+    Ok(Obstacle::new(name, parts, o.known.unwrap_or(true), motion))
+}
+
+fn check_range(
+    f: &str,
+    field: &str,
+    v: &[f64],
+    ok: impl Fn(f64) -> bool,
+    allowed: &str,
+) -> Result<(), SceneError> {
+    if v.iter().all(|&x| x.is_finite() && ok(x)) {
+        Ok(())
+    } else {
+        let got = if v.len() == 1 {
+            format!("{}", v[0])
+        } else {
+            format!("{v:?}")
+        };
+        Err(invalid(f, field, format!("must be {allowed}, got {got}")))
+    }
+}
+
+fn shape_primitives(
+    f: &str,
+    field: &str,
+    o: &ObstacleSpec,
+    top: bool,
+    out: &mut Vec<Primitive>,
+) -> Result<(), SceneError> {
+    let allowed = shape_fields(&o.shape).ok_or_else(|| {
+        invalid(
+            f,
+            format!("{field}.shape"),
+            format!(
+                "`{}` is not a shape (allowed: box, sphere, cylinder, box_with_hole, compound)",
+                o.shape
+            ),
+        )
+    })?;
+    for p in present_fields(o) {
+        if !allowed.contains(&p) {
+            return Err(invalid(
+                f,
+                format!("{field}.{p}"),
+                format!(
+                    "does not belong to shape `{}` (its fields: {})",
+                    o.shape,
+                    allowed.join(", ")
+                ),
+            ));
+        }
+    }
+    if !top {
+        for (name, present) in [
+            ("name", o.name.is_some()),
+            ("known", o.known.is_some()),
+            ("motion", o.motion.is_some()),
+        ] {
+            if present {
+                return Err(invalid(
+                    f,
+                    format!("{field}.{name}"),
+                    "belongs on the top-level obstacle, not on a part of a compound",
+                ));
+            }
+        }
+    }
+    let size_allowed = format!("> 0 and <= {SIZE_MAX_M} m");
+    let positive = |name: &str, v: &[f64]| {
+        check_range(
+            f,
+            &format!("{field}.{name}"),
+            v,
+            |x| x > 0.0 && x <= SIZE_MAX_M,
+            &size_allowed,
+        )
+    };
+    let required = |name: &str| {
+        invalid(
+            f,
+            format!("{field}.{name}"),
+            format!("is required for shape `{}`", o.shape),
+        )
+    };
+    let center = || -> Result<Vec3, SceneError> {
+        let c = o.center.ok_or_else(|| required("center"))?;
+        check_range(
+            f,
+            &format!("{field}.center"),
+            &c,
+            |x| x.abs() <= COORD_MAX_M,
+            &format!("finite with |x| <= {COORD_MAX_M} m"),
+        )?;
+        Ok(vec3(c))
+    };
+    let one = |name: &str, v: Option<f64>| -> Result<f64, SceneError> {
+        let v = v.ok_or_else(|| required(name))?;
+        positive(name, &[v])?;
+        Ok(v)
+    };
+    let size_yaw = || -> Result<([f64; 3], f64), SceneError> {
+        let size = o.size.ok_or_else(|| required("size"))?;
+        positive("size", &size)?;
+        let yaw = o.yaw_deg.unwrap_or(0.0);
+        check_range(
+            f,
+            &format!("{field}.yaw_deg"),
+            &[yaw],
+            |x| x.abs() <= 360.0,
+            "in [-360, 360] deg",
+        )?;
+        Ok((size, yaw))
+    };
+    match o.shape.as_str() {
+        "box" => {
+            let center = center()?;
+            let (size, yaw) = size_yaw()?;
+            out.push(Primitive::Cuboid {
+                center,
+                half: vec3(size) * 0.5,
+                yaw: yaw.to_radians(),
+            });
+        }
+        "sphere" => out.push(Primitive::Sphere {
+            center: center()?,
+            radius: one("radius", o.radius)?,
+        }),
+        "cylinder" => out.push(Primitive::Cylinder {
+            center: center()?,
+            radius: one("radius", o.radius)?,
+            half_height: one("height", o.height)? * 0.5,
+        }),
+        "box_with_hole" => {
+            let center = center()?;
+            let (size, yaw) = size_yaw()?;
+            let hole = o.hole_size.ok_or_else(|| required("hole_size"))?;
+            positive("hole_size", &hole)?;
+            let hc = o.hole_center.unwrap_or([0.0, 0.0]);
+            check_range(
+                f,
+                &format!("{field}.hole_center"),
+                &hc,
+                |x| x.abs() <= SIZE_MAX_M,
+                &format!("finite with |x| <= {SIZE_MAX_M} m"),
+            )?;
+            let (y0, y1) = (hc[0] - hole[0] / 2.0, hc[0] + hole[0] / 2.0);
+            let (z0, z1) = (hc[1] - hole[1] / 2.0, hc[1] + hole[1] / 2.0);
+            let (hy, hz) = (size[1] / 2.0, size[2] / 2.0);
+            if y0 <= -hy || y1 >= hy || z1 > hz || z0 < -hz {
+                // The size alone fits the face: then the centre puts the hole outside it.
+                let fits = hole[0] < size[1] && hole[1] <= size[2];
+                let (name, what) = if fits {
+                    (
+                        "hole_center",
+                        format!(
+                            "{hc:?} puts the {}×{} m hole outside the box face: the hole must \
+                             lie strictly inside along y (|y| < {}) and within the box along z \
+                             (|z| <= {}); it may reach the bottom or top face, making a doorway",
+                            hole[0],
+                            hole[1],
+                            hy - hole[0] / 2.0,
+                            hz - hole[1] / 2.0
+                        ),
+                    )
+                } else {
+                    (
+                        "hole_size",
+                        format!(
+                            "{hole:?} does not fit inside the box face ({} × {} m): the width must be \
+                             below size[1] and the height at most size[2]",
+                            size[1], size[2]
+                        ),
+                    )
+                };
+                return Err(invalid(f, format!("{field}.{name}"), what));
+            }
+            hole_parts(center, size, yaw.to_radians(), (y0, y1), (z0, z1), out);
+        }
+        "compound" => {
+            let parts = o.parts.as_ref().ok_or_else(|| required("parts"))?;
+            if parts.is_empty() || parts.len() > PARTS_MAX {
+                return Err(invalid(
+                    f,
+                    format!("{field}.parts"),
+                    format!(
+                        "must list at least one part and at most {PARTS_MAX}, got {}",
+                        parts.len()
+                    ),
+                ));
+            }
+            for (j, p) in parts.iter().enumerate() {
+                if p.shape == "compound" {
+                    return Err(invalid(
+                        f,
+                        format!("{field}.parts[{j}].shape"),
+                        "a part cannot itself be a compound (allowed: box, sphere, cylinder, box_with_hole)",
+                    ));
+                }
+                shape_primitives(f, &format!("{field}.parts[{j}]"), p, false, out)?;
+            }
+        }
+        _ => unreachable!("shape checked above"),
+    }
+    Ok(())
+}
+
+/// A box with a rectangular through-hole along its x axis, as up to four boxes (left, right,
+/// below, above the hole), in the box frame then yawed.
+fn hole_parts(
+    c: Vec3,
+    size: [f64; 3],
+    yaw: f64,
+    y: (f64, f64),
+    z: (f64, f64),
+    out: &mut Vec<Primitive>,
+) {
+    let (hx, hy, hz) = (size[0] / 2.0, size[1] / 2.0, size[2] / 2.0);
+    let rot = crate::world::shapes::yaw_matrix(yaw);
+    let mut push = |y0: f64, y1: f64, z0: f64, z1: f64| {
+        if y1 - y0 > 1e-9 && z1 - z0 > 1e-9 {
+            let local = Vec3::new(0.0, (y0 + y1) / 2.0, (z0 + z1) / 2.0);
+            out.push(Primitive::Cuboid {
+                center: c + rot * local,
+                half: Vec3::new(hx, (y1 - y0) / 2.0, (z1 - z0) / 2.0),
+                yaw,
+            });
+        }
+    };
+    push(-hy, y.0, -hz, hz); // one side
+    push(y.1, hy, -hz, hz); // other side
+    push(y.0, y.1, -hz, z.0); // below the hole
+    push(y.0, y.1, z.1, hz); // above the hole
+}
+
+fn build_motion(f: &str, field: &str, m: &MotionSpec) -> Result<Motion, SceneError> {
+    let allowed: &[&str] = match m.kind.as_str() {
+        "static" => &[],
+        "linear" => &["start_time", "end_time", "velocity"],
+        "waypoints" => &["times", "offsets"],
+        "periodic" => &["amplitude", "period", "phase_deg"],
+        "crossing" => &["at_time", "velocity", "start_time", "end_time", "offset"],
+        _ => {
+            return Err(invalid(
+                f,
+                format!("{field}.kind"),
+                format!(
+                    "`{}` is not a motion (allowed: static, linear, waypoints, periodic, crossing)",
+                    m.kind
+                ),
+            ))
+        }
+    };
+    let present = [
+        ("start_time", m.start_time.is_some()),
+        ("end_time", m.end_time.is_some()),
+        ("velocity", m.velocity.is_some()),
+        ("times", m.times.is_some()),
+        ("offsets", m.offsets.is_some()),
+        ("amplitude", m.amplitude.is_some()),
+        ("period", m.period.is_some()),
+        ("phase_deg", m.phase_deg.is_some()),
+        ("at_time", m.at_time.is_some()),
+        ("offset", m.offset.is_some()),
+    ];
+    for (name, p) in present {
+        if p && !allowed.contains(&name) {
+            return Err(invalid(
+                f,
+                format!("{field}.{name}"),
+                format!(
+                    "does not belong to motion `{}` (its fields: {})",
+                    m.kind,
+                    if allowed.is_empty() {
+                        "none".to_string()
+                    } else {
+                        allowed.join(", ")
+                    }
+                ),
+            ));
+        }
+    }
+    let required = |name: &str| {
+        invalid(
+            f,
+            format!("{field}.{name}"),
+            format!("is required for motion `{}`", m.kind),
+        )
+    };
+    let req = |name: &str, v: Option<f64>| v.ok_or_else(|| required(name));
+    let req3 = |name: &str, v: Option<[f64; 3]>| v.map(vec3).ok_or_else(|| required(name));
+    Ok(match m.kind.as_str() {
+        "static" => Motion::Static,
+        "linear" => Motion::Linear {
+            start_time: req("start_time", m.start_time)?,
+            end_time: req("end_time", m.end_time)?,
+            velocity: req3("velocity", m.velocity)?,
+        },
+        "waypoints" => Motion::Waypoints {
+            times: m.times.clone().ok_or_else(|| required("times"))?,
+            offsets: m
+                .offsets
+                .as_ref()
+                .ok_or_else(|| required("offsets"))?
+                .iter()
+                .copied()
+                .map(vec3)
+                .collect(),
+        },
+        "periodic" => {
+            let phase = m.phase_deg.unwrap_or(0.0);
+            check_range(
+                f,
+                &format!("{field}.phase_deg"),
+                &[phase],
+                |x| x.abs() <= 360.0,
+                "in [-360, 360] deg",
+            )?;
+            Motion::Periodic {
+                amplitude: req3("amplitude", m.amplitude)?,
+                period: req("period", m.period)?,
+                phase: phase.to_radians(),
+            }
+        }
+        "crossing" => Motion::Crossing {
+            at_time: req("at_time", m.at_time)?,
+            velocity: req3("velocity", m.velocity)?,
+            start_time: req("start_time", m.start_time)?,
+            end_time: req("end_time", m.end_time)?,
+            offset: m.offset.map(vec3).unwrap_or(Vec3::ZERO),
+            anchor: Vec3::ZERO,
+        },
+        _ => unreachable!("kind checked above"),
+    })
+}
+
+/// The degrees `d` with `d.to_radians() == rad` exactly when there is one within a few ulps
+/// of `rad.to_degrees()` (always so for angles that were given in degrees), so that writing a
+/// scene and reading it back gives the same radians.
+pub(crate) fn exact_degrees(rad: f64) -> f64 {
+    let d0 = rad.to_degrees();
+    if !d0.is_finite() || d0.to_radians() == rad {
+        return d0;
+    }
+    let (mut up, mut down) = (d0, d0);
+    for _ in 0..8 {
+        up = up.next_up();
+        down = down.next_down();
+        if up.to_radians() == rad {
+            return up;
+        }
+        if down.to_radians() == rad {
+            return down;
+        }
+    }
+    d0
+}
+
+fn primitive_spec(p: &Primitive) -> ObstacleSpec {
+    match *p {
+        Primitive::Cuboid { center, half, yaw } => ObstacleSpec {
+            shape: "box".into(),
+            center: Some(center.to_array()),
+            size: Some((half * 2.0).to_array()),
+            yaw_deg: (yaw != 0.0).then(|| exact_degrees(yaw)),
+            ..Default::default()
+        },
+        Primitive::Sphere { center, radius } => ObstacleSpec {
+            shape: "sphere".into(),
+            center: Some(center.to_array()),
+            radius: Some(radius),
+            ..Default::default()
+        },
+        Primitive::Cylinder {
+            center,
+            radius,
+            half_height,
+        } => ObstacleSpec {
+            shape: "cylinder".into(),
+            center: Some(center.to_array()),
+            radius: Some(radius),
+            height: Some(half_height * 2.0),
+            ..Default::default()
+        },
+    }
+}
+
+fn motion_spec(m: &Motion) -> Option<MotionSpec> {
+    let a = |v: Vec3| Some(v.to_array());
+    Some(match m {
+        Motion::Static => return None,
+        Motion::Linear {
+            start_time,
+            end_time,
+            velocity,
+        } => MotionSpec {
+            kind: "linear".into(),
+            start_time: Some(*start_time),
+            end_time: Some(*end_time),
+            velocity: a(*velocity),
+            ..Default::default()
+        },
+        Motion::Waypoints { times, offsets } => MotionSpec {
+            kind: "waypoints".into(),
+            times: Some(times.clone()),
+            offsets: Some(offsets.iter().map(|o| o.to_array()).collect()),
+            ..Default::default()
+        },
+        Motion::Periodic {
+            amplitude,
+            period,
+            phase,
+        } => MotionSpec {
+            kind: "periodic".into(),
+            amplitude: a(*amplitude),
+            period: Some(*period),
+            phase_deg: (*phase != 0.0).then(|| exact_degrees(*phase)),
+            ..Default::default()
+        },
+        Motion::Crossing {
+            at_time,
+            velocity,
+            start_time,
+            end_time,
+            offset,
+            ..
+        } => MotionSpec {
+            kind: "crossing".into(),
+            at_time: Some(*at_time),
+            velocity: a(*velocity),
+            start_time: Some(*start_time),
+            end_time: Some(*end_time),
+            offset: (*offset != Vec3::ZERO).then(|| offset.to_array()),
+            ..Default::default()
+        },
+    })
+}
+
+fn obstacle_spec(o: &Obstacle) -> ObstacleSpec {
+    let parts = o.parts();
+    let mut spec = if parts.len() == 1 {
+        primitive_spec(&parts[0])
+    } else {
+        ObstacleSpec {
+            shape: "compound".into(),
+            parts: Some(parts.iter().map(primitive_spec).collect()),
+            ..Default::default()
+        }
+    };
+    spec.name = Some(o.name.clone());
+    spec.known = (!o.known).then_some(false);
+    spec.motion = motion_spec(&o.motion);
+    spec
+}
+
+impl Scene {
+    /// The scene in its TOML form: every field written out (defaults included), each obstacle
+    /// as its primitives (a box with a hole becomes a compound of boxes). Reading it back
+    /// gives an equal scene. Angles are written in degrees: an angle that was given in degrees
+    /// (a file, [`super::SceneBuilder::yaw_deg`], [`Obstacle::cuboid`], [`Motion::periodic`])
+    /// reads back bit for bit; an arbitrary radian value set by hand may come back one ulp
+    /// off. A crossing motion's anchor is not written: it is resolved again when the scene is
+    /// prepared.
+    pub fn to_spec(&self) -> SceneSpec {
+        let s = &self.sim;
+        let mixer = s.mixer.unwrap_or_default();
+        SceneSpec {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            bounds: self.bounds,
+            start: self.start.to_array(),
+            goal: self.goal.to_array(),
+            yaw_deg: exact_degrees(self.yaw),
+            duration: self.duration,
+            controllers: self
+                .controllers
+                .iter()
+                .map(|k| k.name().to_string())
+                .collect(),
+            planner: self.planner.clone(),
+            sim: SimSpec {
+                physics_rate_hz: s.physics_rate_hz,
+                control_rate_hz: s.control_rate_hz,
+                settle_time_s: s.settle_time_s,
+                sensing_range_m: s.sensing_range_m,
+                goal_tolerance_m: s.goal_tolerance_m,
+                divergence_distance_m: s.divergence_distance_m,
+                max_speed_mps: s.max_speed_mps,
+                mixer: s.mixer.is_some(),
+                arm_length_m: mixer.arm_length,
+                yaw_coefficient_m: mixer.yaw_coefficient,
+                max_rotor_thrust_n: mixer.max_rotor_thrust,
+            },
+            vehicle: VehicleSpec {
+                mass: self.vehicle.mass,
+                inertia: self.vehicle.inertia.to_array(),
+                body_size: self.vehicle.body_size.to_array(),
+                max_thrust: self.vehicle.max_thrust,
+            },
+            control: self.control.clone(),
+            disturbances: self
+                .disturbances
+                .iter()
+                .map(|d| DisturbanceSpec {
+                    start: d.start,
+                    end: d.end,
+                    force: d.force.to_array(),
+                })
+                .collect(),
+            obstacles: self.world.obstacles.iter().map(obstacle_spec).collect(),
+        }
+    }
+
+    /// The scene as TOML text that [`super::parse`] reads back into an equal scene: what
+    /// `scene.toml` of a results folder holds, for scenes from files and built in code alike.
+    ///
+    /// # Errors
+    /// [`SceneError::Invalid`] (field `(toml)`) when a value has no TOML form: a non-finite
+    /// number, or a seed above `i64::MAX` (a valid scene has neither).
+    pub fn to_toml(&self) -> Result<String, SceneError> {
+        let head = format!(
+            "# quadnav scene `{}` (every field written out; units: m, s, deg, kg, N)\n",
+            self.name
+        );
+        toml::to_string(&self.to_spec())
+            .map(|t| head + &t)
+            .map_err(|e| invalid(&self.source, "(toml)", e.to_string()))
+    }
+}

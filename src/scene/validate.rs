@@ -1,0 +1,986 @@
+//! One validation for every scene, however it was made (TOML file, [`super::SceneBuilder`],
+//! a generator, a struct filled by hand): physical ranges for every numeric field, the
+//! cross-field rules, and a budget of the work a run would need.
+//!
+//! Errors name the field as the scene file does (`sim.physics_rate_hz`, `obstacle[3].radius`,
+//! `obstacle[2].parts[1].size`, `obstacle[0].motion.offsets`), so a scene built in code gets the
+//! same messages as the TOML loader. [`Checks`] collects every problem (not only the first);
+//! each section has one function here that pushes into it, so a new config section adds its
+//! checks with one call in [`Scene::problems`].
+//!
+//! The ranges are documented next to each field in the README ("Scene files"); they are the
+//! `pub const`s of [`limits`].
+
+use super::{Scene, SceneError};
+use crate::control::{ControlConfig, Coupling};
+use crate::math::{Vec3, GRAVITY};
+use crate::planning::PlannerConfig;
+use crate::sim::SimConfig;
+use crate::vehicle::VehicleParams;
+use crate::world::{Motion, Obstacle, Primitive};
+
+/// The physical ranges quadnav accepts. Far beyond any physical quadrotor scene, yet small
+/// enough that no accepted value can overflow the geometry queries or the integrator (sizes
+/// ≥ ~1e155 m break parry's EPA) or exhaust memory.
+pub mod limits {
+    /// Largest |coordinate| (m) of bounds, start, goal, obstacle centres and offsets: 10 km.
+    pub const COORD_MAX_M: f64 = 1e4;
+    /// Largest obstacle size, radius, height or hole size (m): 10 km.
+    pub const SIZE_MAX_M: f64 = 1e4;
+    /// Largest time (s) in a motion or disturbance window, and longest reference duration.
+    pub const TIME_MAX_S: f64 = 1e5;
+    /// Shortest reference duration t_d (s).
+    pub const DURATION_MIN_S: f64 = 0.1;
+    /// Longest settle time after the reference (s).
+    pub const SETTLE_MAX_S: f64 = 1e4;
+    /// Physics rate range (Hz).
+    pub const PHYSICS_RATE_HZ: (f64, f64) = (10.0, 1e5);
+    /// Smallest control rate (Hz); the largest is the physics rate.
+    pub const CONTROL_RATE_MIN_HZ: f64 = 1.0;
+    /// Vehicle mass range (kg): 1 g to 1 t.
+    pub const MASS_KG: (f64, f64) = (1e-3, 1e3);
+    /// Principal moment of inertia range (kg·m²).
+    pub const INERTIA_KGM2: (f64, f64) = (1e-7, 1e3);
+    /// Body box edge range (m).
+    pub const BODY_SIZE_M: (f64, f64) = (1e-3, 10.0);
+    /// Largest total thrust (N).
+    pub const THRUST_MAX_N: f64 = 1e5;
+    /// Largest gain of any controller, stiffness, damping or repulsive gain (SI units).
+    pub const GAIN_MAX: f64 = 1e6;
+    /// Virtual mass range M_v (kg).
+    pub const VIRTUAL_MASS_KG: (f64, f64) = (1e-3, 1e4);
+    /// Largest moving-obstacle weight k_m (dimensionless).
+    pub const K_M_MAX: f64 = 1e3;
+    /// Smallest floor on η in the repulsive forces (m).
+    pub const MIN_DISTANCE_MIN_M: f64 = 1e-4;
+    /// Largest distance-like simulation setting (sensing range, goal tolerance) (m).
+    pub const DISTANCE_MAX_M: f64 = 1e3;
+    /// Smallest distance-like simulation setting (m).
+    pub const DISTANCE_MIN_M: f64 = 1e-3;
+    /// Largest divergence distance (m) and speed (m/s) thresholds.
+    pub const DIVERGENCE_MAX: f64 = 1e5;
+    /// Largest obstacle speed (m/s), for every motion.
+    pub const OBSTACLE_SPEED_MAX_MPS: f64 = 100.0;
+    /// Shortest period of a periodic motion (s).
+    pub const PERIOD_MIN_S: f64 = 1e-2;
+    /// Largest |component| of a disturbance force (N).
+    pub const FORCE_MAX_N: f64 = 1e5;
+    /// Planner EXTEND step range (m).
+    pub const PLANNER_RANGE_M: (f64, f64) = (1e-3, 1e4);
+    /// Largest planner margin (m).
+    pub const PLANNER_MARGIN_MAX_M: f64 = 1e3;
+    /// Smallest planner resolution (m); the largest is the planner range.
+    pub const PLANNER_RESOLUTION_MIN_M: f64 = 1e-4;
+    /// Largest `planner.max_iterations`.
+    pub const MAX_ITERATIONS: usize = 10_000_000;
+    /// Largest planner seed: TOML integers are i64.
+    pub const SEED_MAX: u64 = i64::MAX as u64;
+    /// Longest scene name (characters); it names the output folder.
+    pub const NAME_MAX_CHARS: usize = 64;
+    /// Longest obstacle name (characters).
+    pub const OBSTACLE_NAME_MAX_CHARS: usize = 64;
+    /// Longest description (characters).
+    pub const DESCRIPTION_MAX_CHARS: usize = 1000;
+    /// Most obstacles in a scene.
+    pub const OBSTACLES_MAX: usize = 1000;
+    /// Most primitives in one obstacle.
+    pub const PARTS_MAX: usize = 1000;
+    /// Most primitives in a scene.
+    pub const TOTAL_PARTS_MAX: usize = 10_000;
+    /// Most waypoints of one motion.
+    pub const WAYPOINTS_MAX: usize = 10_000;
+    /// Most disturbances in a scene.
+    pub const DISTURBANCES_MAX: usize = 1000;
+}
+
+use limits::*;
+
+/// The work a run of a scene would need, computed before it starts (see [`Scene::budget`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct Budget {
+    /// RK4 steps of one flight: `(duration + sim.settle_time_s) × sim.physics_rate_hz`.
+    pub physics_steps: f64,
+    /// Log rows of one flight: `(duration + sim.settle_time_s) × sim.control_rate_hz` (+1).
+    pub log_rows: f64,
+    /// Upper bound on the planner's collision checks:
+    /// `planner.max_iterations × ⌈planner.range / planner.resolution⌉`.
+    pub planner_checks: f64,
+}
+
+/// Largest [`Budget`] a scene may ask for. [`Limits::DEFAULT`] keeps one flight to a few
+/// seconds of computation and tens of MB of log; [`Limits::LONG`] (the `--allow-long` of the
+/// command line) is the ceiling no scene may exceed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct Limits {
+    /// Most physics steps of one flight.
+    pub physics_steps: f64,
+    /// Most log rows of one flight (about 240 B in memory and 360 B of CSV each).
+    pub log_rows: f64,
+    /// Most planner collision checks (see [`Budget::planner_checks`]).
+    pub planner_checks: f64,
+}
+
+impl Limits {
+    /// The default limits: 10 million physics steps (~5 s per flight), 200 000 log rows
+    /// (~50 MB), 5·10⁷ planner checks.
+    pub const DEFAULT: Limits = Limits {
+        physics_steps: 1e7,
+        log_rows: 2e5,
+        planner_checks: 5e7,
+    };
+    /// The ceiling, for knowingly long runs (`--allow-long`): 10⁹ physics steps, 4 million
+    /// log rows (~1 GB), 5·10⁹ planner checks.
+    pub const LONG: Limits = Limits {
+        physics_steps: 1e9,
+        log_rows: 4e6,
+        planner_checks: 5e9,
+    };
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits::DEFAULT
+    }
+}
+
+/// A list of scene problems being collected, each naming the file and the field.
+///
+/// Checks of a config section push into it; [`Checks::into_errors`] gives them all.
+#[derive(Debug)]
+pub struct Checks {
+    file: String,
+    errors: Vec<SceneError>,
+}
+
+impl Checks {
+    /// An empty list for problems of `file` (a path, `built-in NAME` or `built in code`).
+    pub fn new(file: impl Into<String>) -> Self {
+        Checks {
+            file: file.into(),
+            errors: Vec::new(),
+        }
+    }
+
+    /// Records that `field` is wrong: `message` says what is allowed and what was given.
+    pub fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.errors.push(SceneError::Invalid {
+            file: self.file.clone(),
+            field: field.into(),
+            message: message.into(),
+        });
+    }
+
+    /// Records an error as it is.
+    pub fn push_error(&mut self, e: SceneError) {
+        self.errors.push(e);
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.errors.is_empty()
+    }
+
+    /// The problems recorded, in order.
+    pub fn into_errors(self) -> Vec<SceneError> {
+        self.errors
+    }
+
+    /// Every value finite.
+    pub fn finite(&mut self, field: &str, v: &[f64]) -> bool {
+        if v.iter().all(|x| x.is_finite()) {
+            true
+        } else {
+            self.push(field, format!("must be finite numbers, got {}", show(v)));
+            false
+        }
+    }
+
+    /// Every value in the closed range `[lo, hi]` (`unit` for the message).
+    pub fn range(&mut self, field: &str, v: &[f64], lo: f64, hi: f64, unit: &str) -> bool {
+        if v.iter().all(|x| x.is_finite() && *x >= lo && *x <= hi) {
+            true
+        } else {
+            self.push(
+                field,
+                format!("must be in [{lo}, {hi}]{}, got {}", sp(unit), show(v)),
+            );
+            false
+        }
+    }
+
+    /// Every value in `(0, hi]`.
+    pub fn positive(&mut self, field: &str, v: &[f64], hi: f64, unit: &str) -> bool {
+        if v.iter().all(|x| x.is_finite() && *x > 0.0 && *x <= hi) {
+            true
+        } else {
+            self.push(
+                field,
+                format!("must be > 0 and <= {hi}{}, got {}", sp(unit), show(v)),
+            );
+            false
+        }
+    }
+
+    /// `|component| <= max` for every value (finite).
+    pub fn magnitude(&mut self, field: &str, v: &[f64], max: f64, unit: &str) -> bool {
+        self.range(field, v, -max, max, unit)
+    }
+}
+
+fn sp(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
+fn show(v: &[f64]) -> String {
+    if v.len() == 1 {
+        format!("{}", v[0])
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// Field name of part `j` of obstacle `i` as the scene file spells it: the obstacle itself
+/// when it has one part, else its `parts[j]`.
+fn part_field(ob_field: &str, n_parts: usize, j: usize) -> String {
+    if n_parts == 1 {
+        ob_field.to_string()
+    } else {
+        format!("{ob_field}.parts[{j}]")
+    }
+}
+
+impl Scene {
+    /// Checks the whole scene: every range of [`limits`], the cross-field rules and the
+    /// [`Budget`] against `self.limits`.
+    ///
+    /// # Errors
+    /// The first problem, as [`SceneError::Invalid`] naming the field; [`Scene::problems`]
+    /// lists them all.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use quadnav::scene::{Scene, SceneError};
+    ///
+    /// let mut scene = Scene::builtin("office")?;
+    /// assert!(scene.validate().is_ok());
+    /// scene.vehicle.mass = 1e308;
+    /// match scene.validate() {
+    ///     Err(SceneError::Invalid { field, .. }) => assert_eq!(field, "vehicle.mass"),
+    ///     other => panic!("{other:?}"),
+    /// }
+    /// # Ok::<(), SceneError>(())
+    /// ```
+    pub fn validate(&self) -> Result<(), SceneError> {
+        match self.problems().into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// Every problem of the scene (empty when it is valid), in field order.
+    pub fn problems(&self) -> Vec<SceneError> {
+        let mut ck = Checks::new(self.source.clone());
+        self.check_into(&mut ck);
+        ck.into_errors()
+    }
+
+    /// Pushes every problem of the scene into `ck`.
+    pub(crate) fn check_into(&self, ck: &mut Checks) {
+        top(self, ck);
+        planner(&self.planner, ck);
+        let sim_ok = sim(&self.sim, ck);
+        let vehicle_ok = vehicle(&self.vehicle, ck);
+        control(
+            &self.control,
+            vehicle_ok.then_some(&self.vehicle),
+            &self.sim,
+            ck,
+        );
+        disturbances(self, ck);
+        let world_ok = obstacles(self, ck);
+        if world_ok {
+            clearances(self, ck);
+        }
+        if sim_ok && ck.is_empty() {
+            budget(self, ck);
+        }
+    }
+
+    /// The work a run would need: physics steps, log rows and planner checks (see [`Budget`]).
+    pub fn budget(&self) -> Budget {
+        let t = self.duration + self.sim.settle_time_s;
+        let p = &self.planner;
+        Budget {
+            physics_steps: t * self.sim.physics_rate_hz,
+            log_rows: t * self.sim.control_rate_hz + 1.0,
+            planner_checks: p.max_iterations as f64 * (p.range / p.resolution).ceil(),
+        }
+    }
+}
+
+fn top(s: &Scene, ck: &mut Checks) {
+    let n = s.name.chars().count();
+    if n == 0
+        || n > NAME_MAX_CHARS
+        || !s
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        ck.push(
+            "name",
+            format!(
+                "`{}`: must be 1 to {NAME_MAX_CHARS} characters of letters, digits, '-' and '_' \
+                 (it names the output folder)",
+                s.name
+            ),
+        );
+    }
+    if s.description.chars().count() > DESCRIPTION_MAX_CHARS {
+        ck.push(
+            "description",
+            format!("must be at most {DESCRIPTION_MAX_CHARS} characters"),
+        );
+    }
+    let b = &s.bounds;
+    let bounds_ok = ck.magnitude("bounds.min", &b.min.to_array(), COORD_MAX_M, "m")
+        & ck.magnitude("bounds.max", &b.max.to_array(), COORD_MAX_M, "m");
+    if bounds_ok {
+        if let Err(e) = b.validate() {
+            ck.push("bounds", plan_message(e));
+        } else if b.min.z < 0.0 {
+            ck.push(
+                "bounds.min",
+                "z must be >= 0: the ground z = 0 bounds the workspace",
+            );
+        }
+    }
+    let start_ok = ck.finite("start", &s.start.to_array());
+    let goal_ok = ck.finite("goal", &s.goal.to_array());
+    if start_ok && !b.contains(s.start) {
+        ck.push("start", "must lie inside bounds");
+    }
+    if goal_ok && !b.contains(s.goal) {
+        ck.push("goal", "must lie inside bounds");
+    }
+    if start_ok && goal_ok {
+        let d = (s.goal - s.start).length();
+        let min = s.planner.resolution.max(1e-6);
+        if d < min {
+            ck.push(
+                "goal",
+                format!(
+                    "is {d:.3e} m from start: it must be at least planner.resolution = {} m away \
+                     (start and goal coincide)",
+                    s.planner.resolution
+                ),
+            );
+        }
+    }
+    ck.range("yaw_deg", &[s.yaw.to_degrees()], -DEG_EPS, DEG_EPS, "deg");
+    ck.range("duration", &[s.duration], DURATION_MIN_S, TIME_MAX_S, "s");
+    if s.controllers.is_empty() {
+        ck.push("controllers", "must name at least one controller");
+    }
+    for (i, c) in s.controllers.iter().enumerate() {
+        if s.controllers[..i].contains(c) {
+            ck.push(
+                format!("controllers[{i}]"),
+                format!("`{c}` is listed twice"),
+            );
+        }
+    }
+}
+
+/// 360° and a little rounding: angles are given in degrees in [-360, 360].
+const DEG_EPS: f64 = 360.0 + 1e-9;
+
+fn plan_message(e: crate::planning::PlanError) -> String {
+    match e {
+        crate::planning::PlanError::InvalidConfig { message, .. } => message,
+        other => other.to_string(),
+    }
+}
+
+fn planner(p: &PlannerConfig, ck: &mut Checks) {
+    if let Err(crate::planning::PlanError::InvalidConfig { field, message }) = p.validate() {
+        ck.push(format!("planner.{field}"), message);
+        return;
+    }
+    ck.range(
+        "planner.range",
+        &[p.range],
+        PLANNER_RANGE_M.0,
+        PLANNER_RANGE_M.1,
+        "m",
+    );
+    ck.range(
+        "planner.margin",
+        &[p.margin],
+        0.0,
+        PLANNER_MARGIN_MAX_M,
+        "m",
+    );
+    ck.range(
+        "planner.resolution",
+        &[p.resolution],
+        PLANNER_RESOLUTION_MIN_M,
+        p.range,
+        "m (at most planner.range)",
+    );
+    if p.max_iterations > MAX_ITERATIONS {
+        ck.push(
+            "planner.max_iterations",
+            format!("must be in [1, {MAX_ITERATIONS}], got {}", p.max_iterations),
+        );
+    }
+    if p.seed > SEED_MAX {
+        ck.push(
+            "planner.seed",
+            format!(
+                "must be in [0, {SEED_MAX}] (a TOML integer), got {}",
+                p.seed
+            ),
+        );
+    }
+}
+
+fn sim(s: &SimConfig, ck: &mut Checks) -> bool {
+    let (lo, hi) = PHYSICS_RATE_HZ;
+    let mut ok = ck.range("sim.physics_rate_hz", &[s.physics_rate_hz], lo, hi, "Hz");
+    if ok {
+        ok &= ck.range(
+            "sim.control_rate_hz",
+            &[s.control_rate_hz],
+            CONTROL_RATE_MIN_HZ,
+            s.physics_rate_hz,
+            "Hz (at most sim.physics_rate_hz)",
+        );
+    }
+    if ok {
+        let ratio = s.physics_rate_hz / s.control_rate_hz;
+        if (ratio - ratio.round()).abs() > 1e-9 {
+            ck.push(
+                "sim.control_rate_hz",
+                format!(
+                    "the physics rate ({} Hz) must be a whole multiple of the control rate ({} Hz)",
+                    s.physics_rate_hz, s.control_rate_hz
+                ),
+            );
+            ok = false;
+        }
+    }
+    ok &= ck.range(
+        "sim.settle_time_s",
+        &[s.settle_time_s],
+        0.0,
+        SETTLE_MAX_S,
+        "s",
+    );
+    let d = (DISTANCE_MIN_M, DISTANCE_MAX_M);
+    ck.range("sim.sensing_range_m", &[s.sensing_range_m], d.0, d.1, "m");
+    ck.range("sim.goal_tolerance_m", &[s.goal_tolerance_m], d.0, d.1, "m");
+    ck.range(
+        "sim.divergence_distance_m",
+        &[s.divergence_distance_m],
+        d.0,
+        DIVERGENCE_MAX,
+        "m",
+    );
+    ck.range(
+        "sim.max_speed_mps",
+        &[s.max_speed_mps],
+        d.0,
+        DIVERGENCE_MAX,
+        "m/s",
+    );
+    if let Some(m) = &s.mixer {
+        ck.range("sim.arm_length_m", &[m.arm_length], 1e-3, 10.0, "m");
+        ck.range(
+            "sim.yaw_coefficient_m",
+            &[m.yaw_coefficient],
+            1e-6,
+            10.0,
+            "m",
+        );
+        ck.range(
+            "sim.max_rotor_thrust_n",
+            &[m.max_rotor_thrust],
+            1e-3,
+            THRUST_MAX_N,
+            "N",
+        );
+    }
+    ok
+}
+
+fn vehicle(v: &VehicleParams, ck: &mut Checks) -> bool {
+    let mut ok = ck.range("vehicle.mass", &[v.mass], MASS_KG.0, MASS_KG.1, "kg");
+    ok &= ck.range(
+        "vehicle.inertia",
+        &v.inertia.to_array(),
+        INERTIA_KGM2.0,
+        INERTIA_KGM2.1,
+        "kg·m²",
+    );
+    ok &= ck.range(
+        "vehicle.body_size",
+        &v.body_size.to_array(),
+        BODY_SIZE_M.0,
+        BODY_SIZE_M.1,
+        "m",
+    );
+    if ok {
+        let w = v.mass * GRAVITY;
+        if !(v.max_thrust.is_finite() && v.max_thrust > w && v.max_thrust <= THRUST_MAX_N) {
+            ck.push(
+                "vehicle.max_thrust",
+                format!(
+                    "must exceed the weight m g = {w:.2} N (or the vehicle cannot hover) and be \
+                     <= {THRUST_MAX_N} N, got {} N",
+                    v.max_thrust
+                ),
+            );
+            ok = false;
+        }
+    }
+    ok
+}
+
+/// `v` is the vehicle when it is valid (for the checks against its mass and thrust).
+fn control(c: &ControlConfig, v: Option<&VehicleParams>, s: &SimConfig, ck: &mut Checks) {
+    if !(c.max_tilt_deg.is_finite() && c.max_tilt_deg > 0.0 && c.max_tilt_deg < 90.0) {
+        ck.push(
+            "control.max_tilt_deg",
+            format!("must be in (0, 90) degrees, got {}", c.max_tilt_deg),
+        );
+    }
+    let max_thrust = v.map_or(THRUST_MAX_N, |v| v.max_thrust);
+    if !(c.min_thrust.is_finite() && c.min_thrust > 0.0 && c.min_thrust < max_thrust) {
+        ck.push(
+            "control.min_thrust",
+            format!(
+                "must be > 0 and below vehicle.max_thrust ({max_thrust} N), got {}",
+                c.min_thrust
+            ),
+        );
+    }
+    let g = GAIN_MAX;
+    ck.positive("control.attitude.kp", &c.attitude.kp, g, "N·m/rad");
+    ck.positive("control.attitude.kd", &c.attitude.kd, g, "N·m·s/rad");
+    ck.positive("control.pd.kp", &c.pd.kp, g, "s⁻²");
+    ck.positive("control.pd.kd", &c.pd.kd, g, "s⁻¹");
+    ck.positive("control.se3.kp", &c.se3.kp, g, "N/m");
+    ck.positive("control.se3.kd", &c.se3.kd, g, "N·s/m");
+    ck.positive("control.se3.k_r", &c.se3.k_r, g, "N·m/rad");
+    ck.positive("control.se3.k_omega", &c.se3.k_omega, g, "N·m·s/rad");
+    let imp = &c.impedance;
+    let (lo, hi) = VIRTUAL_MASS_KG;
+    if ck.range(
+        "control.impedance.virtual_mass",
+        &[imp.virtual_mass],
+        lo,
+        hi,
+        "kg",
+    ) && imp.coupling == Coupling::Thesis
+        && v.is_some_and(|v| imp.virtual_mass <= v.mass)
+    {
+        let v = v.expect("checked above");
+        ck.push(
+            "control.impedance.virtual_mass",
+            format!(
+                "must exceed the vehicle mass ({} kg) with the thesis coupling of eq. (5.9): the \
+                 closed loop feels (M_v/m − 1) f_r, so M_v ≤ m would cancel or invert the \
+                 repulsion; got {} kg (or set control.impedance.coupling = \"virtual_force\")",
+                v.mass, imp.virtual_mass
+            ),
+        );
+    }
+    ck.positive("control.impedance.stiffness", &imp.stiffness, g, "N/m");
+    ck.positive("control.impedance.damping", &imp.damping, g, "N·s/m");
+    ck.positive("control.srf.k_r", &[c.srf.k_r], g, "N·m²");
+    ck.positive("control.vrf.k_r", &[c.vrf.k_r], g, "N/m²");
+    ck.range("control.vrf.k_m", &[c.vrf.k_m], 0.0, K_M_MAX, "");
+    // η0 beyond the sensing range would be silently truncated: the force is felt only for
+    // obstacles that are sensed (SPEC, fidelity points).
+    for (name, eta0, min_d) in [
+        ("srf", c.srf.eta0, c.srf.min_distance),
+        ("vrf", c.vrf.eta0, c.vrf.min_distance),
+    ] {
+        let range_ok = s.sensing_range_m.is_finite() && s.sensing_range_m > 0.0;
+        let hi = if range_ok {
+            s.sensing_range_m
+        } else {
+            DISTANCE_MAX_M
+        };
+        if ck.range(
+            &format!("control.{name}.eta0"),
+            &[eta0],
+            DISTANCE_MIN_M,
+            hi,
+            "m (at most sim.sensing_range_m: an obstacle beyond it is not sensed)",
+        ) && !(min_d.is_finite() && min_d >= MIN_DISTANCE_MIN_M && min_d < eta0)
+        {
+            ck.push(
+                format!("control.{name}.min_distance"),
+                format!(
+                    "must be >= {MIN_DISTANCE_MIN_M} m and below control.{name}.eta0 ({eta0} m), \
+                     got {min_d}"
+                ),
+            );
+        }
+    }
+    ck.range("control.safety.alpha1", &[c.safety.alpha1], 0.0, g, "s⁻²");
+    ck.range("control.safety.alpha2", &[c.safety.alpha2], 0.0, g, "s⁻¹");
+    ck.range("control.safety.k_vd", &[c.safety.k_vd], 0.0, g, "kg");
+}
+
+fn disturbances(s: &Scene, ck: &mut Checks) {
+    if s.disturbances.len() > DISTURBANCES_MAX {
+        ck.push(
+            "disturbance",
+            format!(
+                "at most {DISTURBANCES_MAX} disturbances, got {}",
+                s.disturbances.len()
+            ),
+        );
+        return;
+    }
+    for (i, d) in s.disturbances.iter().enumerate() {
+        let f = format!("disturbance[{i}]");
+        ck.magnitude(&format!("{f}.force"), &d.force.to_array(), FORCE_MAX_N, "N");
+        if ck.magnitude(&format!("{f}.start"), &[d.start], TIME_MAX_S, "s")
+            & ck.magnitude(&format!("{f}.end"), &[d.end], TIME_MAX_S, "s")
+            && d.end <= d.start
+        {
+            ck.push(
+                format!("{f}.end"),
+                format!("must be after start ({} s), got {} s", d.start, d.end),
+            );
+        }
+    }
+}
+
+/// Checks every obstacle; true when the world is valid (so distances may be queried).
+fn obstacles(s: &Scene, ck: &mut Checks) -> bool {
+    let obs = &s.world.obstacles;
+    if obs.len() > OBSTACLES_MAX {
+        ck.push(
+            "obstacle",
+            format!("at most {OBSTACLES_MAX} obstacles, got {}", obs.len()),
+        );
+        return false;
+    }
+    let total: usize = obs.iter().map(|o| o.parts().len()).sum();
+    if total > TOTAL_PARTS_MAX {
+        ck.push(
+            "obstacle",
+            format!("at most {TOTAL_PARTS_MAX} shapes in all obstacles together, got {total}"),
+        );
+        return false;
+    }
+    let before = ck.errors.len();
+    for (i, ob) in obs.iter().enumerate() {
+        obstacle(ob, &format!("obstacle[{i}]"), ck);
+    }
+    ck.errors.len() == before
+}
+
+/// Checks one obstacle; `field` names it (`obstacle[3]`).
+pub(crate) fn obstacle(ob: &Obstacle, field: &str, ck: &mut Checks) {
+    let n = ob.name.chars().count();
+    if n == 0 || n > OBSTACLE_NAME_MAX_CHARS || ob.name.chars().any(char::is_control) {
+        ck.push(
+            format!("{field}.name"),
+            format!("must be 1 to {OBSTACLE_NAME_MAX_CHARS} characters, none a control character"),
+        );
+    }
+    let parts = ob.parts();
+    if parts.is_empty() {
+        ck.push(format!("{field}.parts"), "must list at least one part");
+    } else if parts.len() > PARTS_MAX {
+        ck.push(
+            format!("{field}.parts"),
+            format!("at most {PARTS_MAX} parts, got {}", parts.len()),
+        );
+    }
+    for (j, p) in parts.iter().enumerate() {
+        let pf = part_field(field, parts.len(), j);
+        primitive(p, &pf, ck);
+    }
+    motion(&ob.motion, &format!("{field}.motion"), ck);
+}
+
+fn primitive(p: &Primitive, f: &str, ck: &mut Checks) {
+    let c = |ck: &mut Checks, center: Vec3| {
+        ck.magnitude(&format!("{f}.center"), &center.to_array(), COORD_MAX_M, "m");
+    };
+    match *p {
+        Primitive::Cuboid { center, half, yaw } => {
+            c(ck, center);
+            ck.positive(
+                &format!("{f}.size"),
+                &(half * 2.0).to_array(),
+                SIZE_MAX_M,
+                "m",
+            );
+            ck.range(
+                &format!("{f}.yaw_deg"),
+                &[yaw.to_degrees()],
+                -DEG_EPS,
+                DEG_EPS,
+                "deg",
+            );
+        }
+        Primitive::Sphere { center, radius } => {
+            c(ck, center);
+            ck.positive(&format!("{f}.radius"), &[radius], SIZE_MAX_M, "m");
+        }
+        Primitive::Cylinder {
+            center,
+            radius,
+            half_height,
+        } => {
+            c(ck, center);
+            ck.positive(&format!("{f}.radius"), &[radius], SIZE_MAX_M, "m");
+            ck.positive(
+                &format!("{f}.height"),
+                &[half_height * 2.0],
+                SIZE_MAX_M,
+                "m",
+            );
+        }
+    }
+}
+
+/// Checks a motion; `f` names it (`obstacle[2].motion`).
+pub(crate) fn motion(m: &Motion, f: &str, ck: &mut Checks) {
+    let v_max = OBSTACLE_SPEED_MAX_MPS;
+    let time = |ck: &mut Checks, name: &str, t: f64| {
+        ck.magnitude(&format!("{f}.{name}"), &[t], TIME_MAX_S, "s")
+    };
+    let window = |ck: &mut Checks, a: f64, b: f64| {
+        if time(ck, "start_time", a) & time(ck, "end_time", b) && b <= a {
+            ck.push(
+                format!("{f}.end_time"),
+                format!("must be after start_time ({a} s), got {b} s"),
+            );
+        }
+    };
+    let speed = |ck: &mut Checks, v: Vec3| {
+        if ck.magnitude(&format!("{f}.velocity"), &v.to_array(), v_max, "m/s") && v.length() > v_max
+        {
+            ck.push(
+                format!("{f}.velocity"),
+                format!("speed must be at most {v_max} m/s, got {} m/s", v.length()),
+            );
+        }
+    };
+    match m {
+        Motion::Static => {}
+        Motion::Linear {
+            start_time,
+            end_time,
+            velocity,
+        } => {
+            window(ck, *start_time, *end_time);
+            speed(ck, *velocity);
+        }
+        Motion::Waypoints { times, offsets } => {
+            if times.len() < 2 || times.len() != offsets.len() || times.len() > WAYPOINTS_MAX {
+                ck.push(
+                    format!("{f}.offsets"),
+                    format!(
+                        "needs one offset per time and 2 to {WAYPOINTS_MAX} of each (got {} \
+                         times, {} offsets)",
+                        times.len(),
+                        offsets.len()
+                    ),
+                );
+                return;
+            }
+            if !ck.magnitude(&format!("{f}.times"), times, TIME_MAX_S, "s") {
+                return;
+            }
+            if times.windows(2).any(|w| w[1] <= w[0]) {
+                ck.push(format!("{f}.times"), "must be strictly increasing");
+                return;
+            }
+            let mut ok = true;
+            for (k, o) in offsets.iter().enumerate() {
+                ok &= ck.magnitude(
+                    &format!("{f}.offsets[{k}]"),
+                    &o.to_array(),
+                    COORD_MAX_M,
+                    "m",
+                );
+            }
+            if ok {
+                for k in 1..times.len() {
+                    let v = (offsets[k] - offsets[k - 1]).length() / (times[k] - times[k - 1]);
+                    if v.is_nan() || v > v_max {
+                        ck.push(
+                            format!("{f}.offsets[{k}]"),
+                            format!(
+                                "moving there from offsets[{}] takes {v:.3e} m/s; obstacle \
+                                 speeds must be at most {v_max} m/s",
+                                k - 1
+                            ),
+                        );
+                        break;
+                    }
+                }
+            }
+        }
+        Motion::Periodic {
+            amplitude,
+            period,
+            phase,
+        } => {
+            let a_ok = ck.magnitude(
+                &format!("{f}.amplitude"),
+                &amplitude.to_array(),
+                COORD_MAX_M,
+                "m",
+            );
+            let p_ok = ck.range(
+                &format!("{f}.period"),
+                &[*period],
+                PERIOD_MIN_S,
+                TIME_MAX_S,
+                "s",
+            );
+            ck.range(
+                &format!("{f}.phase_deg"),
+                &[phase.to_degrees()],
+                -DEG_EPS,
+                DEG_EPS,
+                "deg",
+            );
+            if a_ok && p_ok {
+                let v = amplitude.length() * std::f64::consts::TAU / period;
+                if v > v_max {
+                    ck.push(
+                        format!("{f}.period"),
+                        format!(
+                            "peak speed 2π |A| / P = {v:.3e} m/s; obstacle speeds must be at \
+                             most {v_max} m/s"
+                        ),
+                    );
+                }
+            }
+        }
+        Motion::Crossing {
+            at_time,
+            velocity,
+            start_time,
+            end_time,
+            offset,
+            anchor,
+        } => {
+            time(ck, "at_time", *at_time);
+            window(ck, *start_time, *end_time);
+            speed(ck, *velocity);
+            ck.magnitude(&format!("{f}.offset"), &offset.to_array(), COORD_MAX_M, "m");
+            ck.magnitude(
+                &format!("{f}.anchor"),
+                &anchor.to_array(),
+                4.0 * COORD_MAX_M,
+                "m",
+            );
+        }
+    }
+}
+
+/// Start and goal clear of the known obstacles by what the planner accepts.
+fn clearances(s: &Scene, ck: &mut Checks) {
+    // The planner accepts a point with clearance >= margin, but its segment test is only
+    // resolution-tolerant (a segment ending closer than margin + resolution may be refused),
+    // so an end point closer than margin + resolution can make every plan fail.
+    let need = s.planner.margin + s.planner.resolution;
+    for (field, p) in [("start", s.start), ("goal", s.goal)] {
+        let nearest = s
+            .world
+            .obstacles
+            .iter()
+            .filter(|o| o.known)
+            .map(|o| (o.signed_distance(p, 0.0).distance, o))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((d, ob)) = nearest {
+            if d < need {
+                let where_ = if d < 0.0 {
+                    format!("is inside obstacle `{}` ({:.3} m deep)", ob.name, -d)
+                } else {
+                    format!("is {d:.3} m from obstacle `{}`", ob.name)
+                };
+                ck.push(
+                    field,
+                    format!(
+                        "{where_}; it must be at least planner.margin + planner.resolution = \
+                         {} + {} = {need} m from every known obstacle",
+                        s.planner.margin, s.planner.resolution
+                    ),
+                );
+            }
+        }
+    }
+}
+
+fn budget(s: &Scene, ck: &mut Checks) {
+    let b = s.budget();
+    let lim = s.limits;
+    let long = Limits::LONG;
+    let hint = |cur: f64, ceiling: f64| {
+        if cur < ceiling {
+            format!(" (or allow long runs: --allow-long, Limits::LONG, up to {ceiling:e})")
+        } else {
+            String::new()
+        }
+    };
+    if b.physics_steps > lim.physics_steps.min(long.physics_steps) {
+        ck.push(
+            "duration",
+            format!(
+                "a flight would take (duration + sim.settle_time_s) × sim.physics_rate_hz = \
+                 {:.3e} physics steps, above the limit {:e}: shorten duration or \
+                 sim.settle_time_s, or lower sim.physics_rate_hz{}",
+                b.physics_steps,
+                lim.physics_steps.min(long.physics_steps),
+                hint(lim.physics_steps, long.physics_steps)
+            ),
+        );
+    }
+    if b.log_rows > lim.log_rows.min(long.log_rows) {
+        ck.push(
+            "sim.control_rate_hz",
+            format!(
+                "a flight would log (duration + sim.settle_time_s) × sim.control_rate_hz = \
+                 {:.3e} rows, above the limit {:e}: lower sim.control_rate_hz or shorten \
+                 duration{}",
+                b.log_rows,
+                lim.log_rows.min(long.log_rows),
+                hint(lim.log_rows, long.log_rows)
+            ),
+        );
+    }
+    if b.planner_checks > lim.planner_checks.min(long.planner_checks) {
+        ck.push(
+            "planner.max_iterations",
+            format!(
+                "planning could take max_iterations × ⌈range / resolution⌉ = {:.3e} collision \
+                 checks, above the limit {:e}: lower planner.max_iterations or raise \
+                 planner.resolution{}",
+                b.planner_checks,
+                lim.planner_checks.min(long.planner_checks),
+                hint(lim.planner_checks, long.planner_checks)
+            ),
+        );
+    }
+}

@@ -1,0 +1,589 @@
+//! One validation for every scene: scenes from files, overrides and code are refused with the
+//! field named when a value is outside its physical range or the run would be too long; every
+//! scene that passes flies without panicking; every scene writes itself as TOML and reads back
+//! equal.
+
+use proptest::prelude::*;
+use quadnav::control::ControllerKind;
+use quadnav::experiment::{prepare, PrepareError};
+use quadnav::math::Vec3;
+use quadnav::planning::Bounds;
+use quadnav::scene::{self, Limits, Scene, SceneError};
+use quadnav::sim::{Disturbance, FlightOptions};
+use quadnav::world::{Motion, Obstacle, Primitive};
+use rand::{RngExt, SeedableRng};
+
+/// The (file, field, message) of a refused built-in scene with overrides.
+fn refused(name: &str, sets: &[&str]) -> (String, String, String) {
+    match scene::load(name, sets) {
+        Err(SceneError::Invalid {
+            file,
+            field,
+            message,
+        }) => (file, field, message),
+        Err(e) => panic!("{sets:?}: unexpected error kind: {e}"),
+        Ok(_) => panic!("{sets:?}: accepted"),
+    }
+}
+
+fn field_of(e: SceneError) -> String {
+    match e {
+        SceneError::Invalid { field, .. } => field,
+        other => panic!("not a field error: {other}"),
+    }
+}
+
+fn bounds() -> Bounds {
+    Bounds::new(Vec3::ZERO, Vec3::new(10.0, 6.0, 3.0)).unwrap()
+}
+
+fn builder() -> scene::SceneBuilder {
+    Scene::builder(
+        bounds(),
+        Vec3::new(1.0, 3.0, 1.0),
+        Vec3::new(9.0, 3.0, 1.0),
+        8.0,
+    )
+}
+
+fn sphere(center: Vec3, radius: f64) -> Obstacle {
+    Obstacle::new(
+        "ball",
+        vec![Primitive::Sphere { center, radius }],
+        true,
+        Motion::Static,
+    )
+}
+
+#[test]
+fn scenes_built_in_code_are_refused_with_the_loaders_field_names() {
+    // GIVEN the invalid scenes a user could build in code before validation existed
+    let c = Vec3::new(5.0, 1.0, 1.0);
+    let mut low_mv = quadnav::control::ControlConfig::default();
+    low_mv.impedance.virtual_mass = 0.3; // below the 0.5 kg vehicle
+    let rate = |physics, control| quadnav::sim::SimConfig {
+        physics_rate_hz: physics,
+        control_rate_hz: control,
+        ..Default::default()
+    };
+    let mut bad_motion = sphere(c, 0.3);
+    bad_motion.motion = Motion::Waypoints {
+        times: vec![0.0, 1.0],
+        offsets: vec![Vec3::ZERO],
+    };
+    let cases: Vec<(Scene, &str)> = vec![
+        (
+            builder().obstacle(sphere(c, -0.5)).build_unchecked(),
+            "obstacle[0].radius",
+        ),
+        (
+            builder()
+                .obstacle(Obstacle::new("empty", vec![], true, Motion::Static))
+                .build_unchecked(),
+            "obstacle[0].parts",
+        ),
+        (
+            builder().control(low_mv).build_unchecked(),
+            "control.impedance.virtual_mass",
+        ),
+        (
+            builder().sim(rate(1000.0, 300.0)).build_unchecked(),
+            "sim.control_rate_hz",
+        ),
+        (
+            builder().sim(rate(1000.0, 0.0)).build_unchecked(),
+            "sim.control_rate_hz",
+        ),
+        (
+            builder().obstacle(bad_motion).build_unchecked(),
+            "obstacle[0].motion.offsets",
+        ),
+        (builder().seed(u64::MAX).build_unchecked(), "planner.seed"),
+    ];
+    for (scene, field) in cases {
+        // WHEN validated, THEN the field is named
+        let e = scene.validate().expect_err(field);
+        assert_eq!(field_of(e), field);
+        // and prepare refuses it instead of panicking in the loop
+        assert!(matches!(
+            prepare(scene.clone()),
+            Err(PrepareError::Invalid(_))
+        ));
+    }
+}
+
+#[test]
+fn checked_constructors_refuse_what_validate_refuses() {
+    let c = Vec3::new(5.0, 1.0, 1.0);
+    let f = |r: Result<Obstacle, SceneError>| field_of(r.unwrap_err());
+    assert_eq!(f(Obstacle::sphere("s", c, -0.5)), "obstacle.radius");
+    assert_eq!(f(Obstacle::cylinder("c", c, 0.2, 1e155)), "obstacle.height");
+    assert_eq!(
+        f(Obstacle::cuboid("b", c, Vec3::new(1.0, 0.0, 1.0), 0.0)),
+        "obstacle.size"
+    );
+    assert_eq!(f(Obstacle::compound("k", vec![])), "obstacle.parts");
+    let e = Motion::waypoints(vec![0.0, 1.0], vec![Vec3::ZERO]).unwrap_err();
+    assert_eq!(field_of(e), "motion.offsets");
+    let e = Motion::linear(2.0, 1.0, Vec3::X).unwrap_err();
+    assert_eq!(field_of(e), "motion.end_time");
+    let e = Motion::crossing(5.0, Vec3::splat(9.2e18), 1.0, 9.0, Vec3::ZERO).unwrap_err();
+    assert_eq!(field_of(e), "motion.velocity");
+    assert!(Motion::periodic(Vec3::X, 4.0, 30.0).is_ok());
+    assert!(Obstacle::sphere("s", c, 0.5)
+        .unwrap()
+        .moving(Motion::periodic(Vec3::X, 0.0, 0.0).unwrap_or(Motion::Static))
+        .is_ok());
+}
+
+#[test]
+fn the_fuzzed_crash_and_hang_classes_are_refused_at_load_naming_the_field() {
+    // GIVEN the inputs that panicked, aborted, hung or flew nonsense before (issue classes 1–4)
+    let cases: &[(&str, &[&str], &str)] = &[
+        // 1. parry's EPA panicked for sizes >= ~1e155
+        (
+            "office",
+            &["obstacle.10.height=1e155"],
+            "obstacle[10].height",
+        ),
+        (
+            "office",
+            &["vehicle.body_size=[1e155, 0.3, 0.04]"],
+            "vehicle.body_size",
+        ),
+        // 2. allocation aborts
+        ("office", &["duration=1e5"], "duration"),
+        ("office", &["sim.settle_time_s=5e6"], "sim.settle_time_s"),
+        // 3. unbounded runs
+        ("office", &["duration=1e308"], "duration"),
+        (
+            "office",
+            &["sim.physics_rate_hz=1e308", "sim.control_rate_hz=1e308"],
+            "sim.physics_rate_hz",
+        ),
+        (
+            "office",
+            &["planner.resolution=1e-300"],
+            "planner.resolution",
+        ),
+        (
+            "office",
+            &["sim.physics_rate_hz=1e9"],
+            "sim.physics_rate_hz",
+        ),
+        (
+            "office",
+            &["planner.max_iterations=1000000000"],
+            "planner.max_iterations",
+        ),
+        ("office", &["duration=1e4"], "duration"),
+        // 4. nonsense flown with exit 0
+        ("office", &["vehicle.mass=1e-300"], "vehicle.mass"),
+        (
+            "office",
+            &["vehicle.inertia=[1e-300, 1e-3, 1e-3]"],
+            "vehicle.inertia",
+        ),
+        (
+            "office",
+            &["vehicle.inertia=[1e308, 1e-3, 1e-3]"],
+            "vehicle.inertia",
+        ),
+        (
+            "office",
+            &["vehicle.body_size=[100, 0.3, 0.04]"],
+            "vehicle.body_size",
+        ),
+        ("office", &["control.vrf.k_r=1e308"], "control.vrf.k_r"),
+        (
+            "office",
+            &["sim.physics_rate_hz=1e-3", "sim.control_rate_hz=1e-3"],
+            "sim.physics_rate_hz",
+        ),
+        ("office", &["duration=5e-324"], "duration"),
+        (
+            "moving",
+            &["obstacle.0.motion.velocity=[9.2e18, 0, 0]"],
+            "obstacle[0].motion.velocity",
+        ),
+        ("moving", &["control.vrf.k_m=9.2e18"], "control.vrf.k_m"),
+    ];
+    for (name, sets, field) in cases {
+        // WHEN loaded, THEN refused with the field and the override named
+        let (file, f, message) = refused(name, sets);
+        assert_eq!(&f, field, "{sets:?}: {message}");
+        assert!(file.starts_with("--set "), "{sets:?}: blamed {file}");
+        assert!(!message.contains("inf"), "{sets:?}: {message}");
+    }
+}
+
+#[test]
+fn the_old_epa_panic_case_built_in_code_is_refused_and_the_largest_accepted_size_flies() {
+    // GIVEN a pillar of height 1e155 m (parry's EPA panicked on it) and one of 1e4 m
+    let tall = |h: f64| {
+        builder()
+            .obstacle(Obstacle::new(
+                "pillar",
+                vec![Primitive::Cylinder {
+                    center: Vec3::new(5.0, 5.0, 0.0),
+                    radius: 0.3,
+                    half_height: h / 2.0,
+                }],
+                true,
+                Motion::Static,
+            ))
+            .build()
+    };
+    // THEN the first is refused by name and the second plans and flies
+    assert_eq!(field_of(tall(1e155).unwrap_err()), "obstacle[0].height");
+    let p = prepare(tall(scene::validate::limits::SIZE_MAX_M).unwrap()).unwrap();
+    let s = p.fly_summary(ControllerKind::Vrf);
+    assert!(s.min_eta_min_m.is_finite());
+}
+
+#[test]
+fn scene_side_messages_name_what_is_wrong() {
+    // start == goal is named against the goal
+    let (_, f, m) = refused(
+        "office",
+        &["goal=[1.0, 1.0, 0.02]", "start=[1.0, 1.0, 0.02]"],
+    );
+    assert_eq!(f, "goal", "{m}");
+    assert!(m.contains("start"), "{m}");
+    // a start inside an obstacle names the obstacle
+    let (_, f, m) = refused("office", &["start=[0.05, 3.0, 1.0]"]);
+    assert_eq!(f, "start");
+    assert!(m.contains("inside obstacle `wall-west`"), "{m}");
+    // mass 1e308 is a range error, not "m g = inf"
+    let (_, f, m) = refused("office", &["vehicle.mass=1e308"]);
+    assert_eq!(f, "vehicle.mass");
+    assert!(m.contains("[0.001, 1000] kg") && !m.contains("inf"), "{m}");
+    // a 300-character name
+    let long = format!("name=\"{}\"", "a".repeat(300));
+    let (_, f, m) = refused("office", &[long.as_str()]);
+    assert_eq!(f, "name");
+    assert!(m.contains("64"), "{m}");
+    // a hole centre that puts a fitting hole outside the face is reported against hole_center
+    let (_, f, _) = refused("office", &["obstacle.4.hole_center=[5.0, -0.25]"]);
+    assert_eq!(f, "obstacle[4].hole_center");
+    let (_, f, _) = refused("office", &["obstacle.4.hole_size=[50.0, 2.1]"]);
+    assert_eq!(f, "obstacle[4].hole_size");
+    // η0 beyond the sensing range would be truncated silently
+    let (_, f, m) = refused("office", &["control.vrf.eta0=4.0"]);
+    assert_eq!(f, "control.vrf.eta0");
+    assert!(m.contains("sensing_range"), "{m}");
+    // an override's problem names the override, a file's problem the file
+    let (file, ..) = refused("office", &["vehicle.mass=\"heavy\""]);
+    assert_eq!(file, "--set vehicle.mass=\"heavy\"");
+    let (file, ..) = refused("office", &["bogus"]);
+    assert_eq!(file, "--set bogus");
+}
+
+#[test]
+fn a_goal_the_loader_accepts_is_a_goal_the_planner_reaches() {
+    // GIVEN a post and a goal exactly `margin` from it (the loader used to accept it and the
+    // planner then failed every seed)
+    let post = Obstacle::cylinder("post", Vec3::new(5.0, 3.0, 1.5), 0.3, 3.0).unwrap();
+    let margin = quadnav::planning::PlannerConfig::default().margin;
+    let res = quadnav::planning::PlannerConfig::default().resolution;
+    let goal_at = |d: f64| {
+        builder()
+            .obstacle(post.clone())
+            .build_unchecked()
+            .with_goal(Vec3::new(5.0 + 0.3 + d, 3.0, 1.0))
+    };
+    // WHEN validated, THEN exactly `margin` is refused naming the goal and the post
+    let e = goal_at(margin).validate().unwrap_err().to_string();
+    assert!(e.contains("`goal`") && e.contains("post"), "{e}");
+    // and the nearest accepted goal plans for every seed tried
+    for seed in 1..=5 {
+        let mut s = goal_at(margin + res + 1e-9);
+        s.planner.seed = seed;
+        s.validate().expect("accepted");
+        assert!(prepare(s).is_ok(), "seed {seed}");
+    }
+}
+
+trait WithGoal {
+    fn with_goal(self, g: Vec3) -> Self;
+}
+impl WithGoal for Scene {
+    fn with_goal(mut self, g: Vec3) -> Self {
+        self.goal = g;
+        self
+    }
+}
+
+#[test]
+fn the_budget_refuses_long_runs_unless_allowed() {
+    // GIVEN a 10 000 s office flight: 10⁷ physics steps and 2·10⁶ log rows
+    let (_, f, m) = refused("office", &["duration=1e4"]);
+    assert_eq!(f, "duration");
+    assert!(m.contains("--allow-long"), "{m}");
+    let s = scene::load_with("office", ["duration=1e4"], Limits::LONG).expect("allowed");
+    let b = s.budget();
+    assert_eq!(b.physics_steps, (1e4 + s.sim.settle_time_s) * 1000.0);
+    assert!(b.physics_steps > Limits::DEFAULT.physics_steps);
+    // and even allowed, the ceiling holds
+    let e = scene::load_with(
+        "office",
+        ["duration=1e5", "sim.physics_rate_hz=1e5"],
+        Limits::LONG,
+    )
+    .unwrap_err();
+    assert_eq!(field_of(e), "duration");
+    // the planner budget names max_iterations
+    let (_, f, _) = refused("office", &["planner.max_iterations=5000000"]);
+    assert_eq!(f, "planner.max_iterations");
+}
+
+#[test]
+fn check_lists_every_problem_not_only_the_first() {
+    // GIVEN a scene file with three independent problems
+    let text = scene::builtin_text("office").unwrap().to_string();
+    let errors = scene::check(
+        &text,
+        "office.toml",
+        [
+            "vehicle.mass=-1",
+            "sim.goal_tolerance_m=0",
+            "obstacle.9.radius=1",
+        ],
+    );
+    let fields: Vec<String> = errors.into_iter().map(field_of).collect();
+    // THEN each one is listed (the obstacle error stops conversion before the range checks)
+    assert_eq!(fields, vec!["obstacle[9].radius"]);
+    let errors = scene::check(
+        &text,
+        "office.toml",
+        [
+            "vehicle.mass=-1",
+            "sim.goal_tolerance_m=0",
+            "control.vrf.k_r=0",
+        ],
+    );
+    let fields: Vec<String> = errors.into_iter().map(field_of).collect();
+    assert_eq!(
+        fields,
+        vec!["sim.goal_tolerance_m", "vehicle.mass", "control.vrf.k_r"]
+    );
+    assert!(scene::check(&text, "office.toml", []).is_empty());
+    assert!(scene::check_source("office", []).is_empty());
+}
+
+#[test]
+fn a_file_named_like_a_built_in_is_not_silently_ignored() {
+    // GIVEN a folder holding a file called `office` (a copy of the outdoor scene)
+    let dir = std::env::temp_dir().join(format!("quadnav-ambiguous-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("office"), scene::builtin_text("outdoor").unwrap()).unwrap();
+    let here = std::env::current_dir().unwrap();
+    // WHEN the bare name is used from that folder, THEN it is refused as ambiguous; a path
+    // with a slash is the file
+    std::env::set_current_dir(&dir).unwrap();
+    let bare = scene::load("office", []);
+    let path = scene::load("./office", []);
+    std::env::set_current_dir(here).unwrap();
+    assert!(matches!(bare, Err(SceneError::Ambiguous(_))), "{bare:?}");
+    assert_eq!(path.unwrap().name, "outdoor");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn every_built_in_scene_round_trips_through_to_toml() {
+    for (name, _) in scene::BUILTIN {
+        let s = Scene::builtin(name).unwrap();
+        let text = s.to_toml().unwrap();
+        let back = scene::parse(&text, "round-trip.toml", []).unwrap();
+        assert_eq!(back, s, "{name}");
+    }
+}
+
+#[test]
+fn a_scene_built_in_code_writes_a_scene_toml_that_flies_again() {
+    // GIVEN a scene built in code, prepared and flown, written as a comparison
+    let ball = Obstacle::sphere("ball", Vec3::new(5.0, 3.5, 1.0), 0.5)
+        .unwrap()
+        .moving(Motion::linear(1.0, 3.0, Vec3::new(0.0, -0.3, 0.0)).unwrap())
+        .unwrap();
+    let s = builder().name("coded").obstacle(ball).build().unwrap();
+    let p = prepare(s.clone()).unwrap();
+    let f = p.fly(ControllerKind::Vrf);
+    let dir = std::env::temp_dir().join(format!("quadnav-coded-{}", std::process::id()));
+    let folder = quadnav::output::write_comparison(&dir, &p, std::slice::from_ref(&f)).unwrap();
+    // WHEN its scene.toml is loaded and flown again
+    let again = scene::load(folder.join("scene.toml").to_str().unwrap(), []).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    // THEN it is the same scene and the same flight
+    assert_eq!(again, s);
+    assert_eq!(
+        prepare(again).unwrap().fly(ControllerKind::Vrf).summary,
+        f.summary
+    );
+}
+
+type Rng = rand_chacha::ChaCha8Rng;
+
+/// `x`, or now and then its negative, zero, a huge multiple or NaN.
+fn wild(r: &mut Rng, x: f64) -> f64 {
+    match r.random_range(0..160) {
+        0 => -x,
+        1 => 0.0,
+        2 => x * 1e155,
+        3 => f64::NAN,
+        4 => x * 1e4,
+        _ => x,
+    }
+}
+
+/// [`wild`] of a uniform value in `[lo, hi)`.
+fn wr(r: &mut Rng, lo: f64, hi: f64) -> f64 {
+    let x = r.random_range(lo..hi);
+    wild(r, x)
+}
+
+/// A random scene built in code: mostly plausible values, now and then an extreme or invalid
+/// one (negative, zero, huge, NaN), as a generator or a careless user would produce.
+fn random_scene(seed: u64) -> Scene {
+    let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let size = Vec3::new(
+        r.random_range(4.0..30.0),
+        r.random_range(4.0..30.0),
+        r.random_range(2.0..8.0),
+    );
+    let b = Bounds::new(Vec3::ZERO, size).unwrap();
+    let p = |r: &mut rand_chacha::ChaCha8Rng| {
+        Vec3::new(
+            r.random_range(0.0..size.x),
+            r.random_range(0.0..size.y),
+            r.random_range(0.0..size.z),
+        )
+    };
+    let start = p(&mut r);
+    let goal = p(&mut r);
+    let duration = wr(&mut r, 1.0, 4.0);
+    let mut builder = Scene::builder(b, start, goal, duration)
+        .name(format!("random-{seed}"))
+        .seed(r.random_range(0..1000))
+        .yaw_deg(r.random_range(-180.0..180.0));
+    let mut sim = quadnav::sim::SimConfig {
+        settle_time_s: 0.5,
+        ..Default::default()
+    };
+    sim.physics_rate_hz = wild(&mut r, 500.0);
+    sim.control_rate_hz = wild(&mut r, 100.0);
+    sim.sensing_range_m = wild(&mut r, 3.0);
+    let mass = wild(&mut r, 0.5);
+    let body_x = wild(&mut r, 0.35);
+    let ixx = wild(&mut r, 1.8e-3);
+    let vehicle = quadnav::vehicle::VehicleParams {
+        mass,
+        body_size: Vec3::new(body_x, 0.3, 0.04),
+        inertia: Vec3::new(ixx, 1.8e-3, 3.3e-3),
+        ..Default::default()
+    };
+    let mut control = quadnav::control::ControlConfig::default();
+    control.vrf.k_r = wild(&mut r, 6.0);
+    control.vrf.eta0 = wild(&mut r, 1.0);
+    control.impedance.virtual_mass = wild(&mut r, 1.0);
+    let mut planner = quadnav::planning::PlannerConfig {
+        max_iterations: 3000,
+        ..Default::default()
+    };
+    planner.resolution = wild(&mut r, 0.05);
+    planner.seed = r.random_range(0..1000);
+    builder = builder
+        .sim(sim)
+        .vehicle(vehicle)
+        .control(control)
+        .planner(planner);
+    for i in 0..r.random_range(0..6) {
+        let c = p(&mut r);
+        let prim = match r.random_range(0..3) {
+            0 => Primitive::Sphere {
+                center: c,
+                radius: wr(&mut r, 0.1, 1.5),
+            },
+            1 => Primitive::Cylinder {
+                center: c,
+                radius: wr(&mut r, 0.1, 1.0),
+                half_height: wr(&mut r, 0.2, 3.0),
+            },
+            _ => Primitive::Cuboid {
+                center: c,
+                half: Vec3::new(
+                    wr(&mut r, 0.05, 2.0),
+                    r.random_range(0.05..2.0),
+                    r.random_range(0.05..2.0),
+                ),
+                // Angles as scenes give them, in degrees (they round-trip exactly).
+                yaw: r.random_range(-180.0..180.0_f64).to_radians(),
+            },
+        };
+        let motion = match r.random_range(0..5) {
+            0 => Motion::Linear {
+                start_time: 0.5,
+                end_time: wild(&mut r, 2.0),
+                velocity: Vec3::new(wild(&mut r, 0.5), 0.0, 0.0),
+            },
+            1 => Motion::Waypoints {
+                times: vec![0.0, 1.0, wild(&mut r, 2.0)],
+                offsets: (0..if r.random_range(0..10) == 0 { 2 } else { 3 })
+                    .map(|k| Vec3::new(k as f64 * 0.3, 0.0, 0.0))
+                    .collect(),
+            },
+            2 => Motion::Periodic {
+                amplitude: Vec3::new(0.0, wild(&mut r, 0.5), 0.0),
+                period: wild(&mut r, 3.0),
+                phase: 17.0_f64.to_radians(),
+            },
+            3 => Motion::Crossing {
+                at_time: 1.0,
+                velocity: Vec3::new(0.0, wild(&mut r, -1.0), 0.0),
+                start_time: 0.0,
+                end_time: 3.0,
+                offset: Vec3::new(0.2, 0.0, 0.0),
+                anchor: Vec3::ZERO,
+            },
+            _ => Motion::Static,
+        };
+        let known = r.random_range(0..3) > 0;
+        builder = builder.obstacle(Obstacle::new(format!("ob-{i}"), vec![prim], known, motion));
+    }
+    if r.random_range(0..3) == 0 {
+        builder = builder.disturbance(Disturbance {
+            start: 0.5,
+            end: wild(&mut r, 1.5),
+            force: Vec3::new(wild(&mut r, 1.0), 0.0, 0.0),
+        });
+    }
+    builder.build_unchecked()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Random scenes built in code either fail validation (naming a field) or plan and fly
+    /// without panicking; the valid ones round-trip through TOML.
+    #[test]
+    fn random_built_scenes_fail_validation_or_fly_without_panic(seed in any::<u64>()) {
+        let s = random_scene(seed);
+        match s.validate() {
+            Err(e) => {
+                let field = field_of(e);
+                prop_assert!(!field.is_empty());
+            }
+            Ok(()) => {
+                let text = s.to_toml().expect("a valid scene has a TOML form");
+                let back = scene::parse(&text, "random.toml", []).expect("reads back");
+                prop_assert_eq!(&back, &s);
+                if let Ok(p) = prepare(s) {
+                    for kind in [ControllerKind::Se3, ControllerKind::Vrf] {
+                        let f = p.fly_with_options(kind, &FlightOptions::summary_only());
+                        prop_assert!(f.summary.flight_time_s >= 0.0);
+                    }
+                }
+            }
+        }
+    }
+}
