@@ -101,9 +101,18 @@ pub fn parse_controller(name: &str) -> Result<ControllerKind, CampaignError> {
         .map_err(|e| CampaignError::flag("--controllers", e.to_string()))
 }
 
-/// Flies one controller (by its campaign name) on a prepared scene.
-pub fn fly(prepared: &Prepared, controller: &str) -> Result<Flight, CampaignError> {
-    Ok(prepared.fly(parse_controller(controller)?))
+/// Flies one controller (by its campaign name) on a prepared scene: summary only (no log is
+/// kept, memory flat), or with the per-step log when `keep_log`.
+pub fn fly(prepared: &Prepared, controller: &str, keep_log: bool) -> Result<Flight, CampaignError> {
+    let kind = parse_controller(controller)?;
+    Ok(if keep_log {
+        prepared.fly(kind)
+    } else {
+        Flight {
+            log: Vec::new(),
+            summary: prepared.fly_summary(kind),
+        }
+    })
 }
 
 /// One swept parameter: a scene field (under `control.`, `sim.` or `vehicle.`) and its values

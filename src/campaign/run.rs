@@ -272,7 +272,7 @@ fn run_scene(
             if let Ok(p) = &prepared {
                 let p = swept.as_ref().unwrap_or(p);
                 let t = Instant::now();
-                let flight = fly(p, c)?;
+                let flight = fly(p, c, logs.is_some())?;
                 flight_ms = t.elapsed().as_secs_f64() * 1e3;
                 row.outcome = flight.summary.outcome.name().to_string();
                 row.flown = Some(Flown::from_summary(&flight.summary, p.plan.length_m));
@@ -308,22 +308,48 @@ fn append(path: &Path, text: &str, sync: bool) -> Result<(), CampaignError> {
     Ok(())
 }
 
-/// A progress bar over flights with flights/s and ETA; hidden when `quiet` or when standard
-/// error is not a terminal.
-fn progress(total: u64, done: u64, quiet: bool) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if quiet || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
+/// A progress bar over flights with flights/s and ETA (with the `report` feature); hidden when
+/// quiet or when standard error is not a terminal.
+struct Bar {
+    #[cfg(feature = "report")]
+    bar: indicatif::ProgressBar,
+}
+
+impl Bar {
+    #[cfg_attr(not(feature = "report"), allow(unused_variables))]
+    fn new(total: u64, done: u64, quiet: bool) -> Bar {
+        #[cfg(feature = "report")]
+        {
+            use std::io::IsTerminal;
+            if quiet || !std::io::stderr().is_terminal() {
+                return Bar {
+                    bar: indicatif::ProgressBar::hidden(),
+                };
+            }
+            let bar = indicatif::ProgressBar::new(total);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{bar:30.cyan/blue} {pos}/{len} flights, {per_sec}, ETA {eta}",
+            ) {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar.set_position(done);
+            bar.reset_eta();
+            Bar { bar }
+        }
+        #[cfg(not(feature = "report"))]
+        Bar {}
     }
-    let bar = indicatif::ProgressBar::new(total);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{bar:30.cyan/blue} {pos}/{len} flights, {per_sec}, ETA {eta}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
+
+    #[cfg_attr(not(feature = "report"), allow(unused_variables))]
+    fn inc(&self, n: u64) {
+        #[cfg(feature = "report")]
+        self.bar.inc(n);
     }
-    bar.set_position(done);
-    bar.reset_eta();
-    bar
+
+    fn finish(&self) {
+        #[cfg(feature = "report")]
+        self.bar.finish();
+    }
 }
 
 /// Runs (or resumes) a campaign into `opts.out` and writes `flights.csv`, `campaign.json`,
@@ -356,7 +382,7 @@ pub fn run(def: &Definition, opts: &RunOptions) -> Result<RunReport, CampaignErr
             .num_threads(jobs)
             .build()
             .map_err(|e| CampaignError::flag("--jobs", e.to_string()))?;
-        let bar = progress((hi - lo) * per_scene, (next - lo) * per_scene, opts.quiet);
+        let bar = Bar::new((hi - lo) * per_scene, (next - lo) * per_scene, opts.quiet);
         let logs = opts.keep_logs.then(|| dir.join("logs"));
         let batch = 4 * jobs as u64;
         let mut i = next;
@@ -383,7 +409,7 @@ pub fn run(def: &Definition, opts: &RunOptions) -> Result<RunReport, CampaignErr
             append(&dir.join(TIMINGS_PART), &timings, false)?;
             i = end;
         }
-        bar.finish_and_clear();
+        bar.finish();
         std::fs::rename(dir.join(TIMINGS_PART), dir.join(TIMINGS))
             .map_err(|e| CampaignError::io(&dir.join(TIMINGS), e))?;
         std::fs::rename(dir.join(PART), dir.join(FLIGHTS))
