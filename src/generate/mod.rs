@@ -18,7 +18,7 @@
 //! parameter has a unit, a default and an allowed range (`quadnav generate --help` and the
 //! README list them). Lengths in metres, times in seconds, speeds in m/s, forces in newtons,
 //! angles in degrees. Every family shares the [`COMMON`] parameters (reference speed and
-//! planner margin, given per family as `forest.speed=…`).
+//! planner margin, given per family as `forest.reference_speed=…`).
 //!
 //! Passages: every gap a family draws between known obstacles (between trees, corridor width,
 //! window holes, warehouse aisles beside the pallets) is at least the body's width plus twice
@@ -178,10 +178,10 @@ pub struct ParamDef {
     pub doc: &'static str,
 }
 
-/// Parameters shared by every family (set per family: `forest.speed=1.5`).
+/// Parameters shared by every family (set per family: `forest.reference_speed=1.5`).
 pub const COMMON: &[ParamDef] = &[
     ParamDef {
-        name: "speed",
+        name: "reference_speed",
         unit: "m/s",
         default: 1.0,
         min: 0.3,
@@ -493,7 +493,7 @@ pub fn base_spec(
     };
     spec.start = mm3(start);
     spec.goal = mm3(goal);
-    spec.duration = mm((route_length / d.p("speed")).max(2.0));
+    spec.duration = mm((route_length / d.p("reference_speed")).max(2.0));
     spec.planner.margin = mm(d.p("margin"));
     spec.planner.seed = planner_seed;
     spec.controllers = vec!["se3".into(), "imp".into(), "srf".into(), "vrf".into()];
