@@ -478,3 +478,62 @@ fn shard_auto_reads_slurm_and_kubernetes_indices() {
     }
     assert_eq!(all, (0..20).collect::<Vec<u64>>());
 }
+
+#[test]
+fn scene_files_are_flown_with_seeds_from_the_campaign_and_logs_are_kept_on_request() {
+    // GIVEN two scene files written by the generator
+    let d = temp("files");
+    let scenes = d.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    for (f, s) in [("forest", "3"), ("windows", "4")] {
+        let file = scenes.join(format!("{f}.toml"));
+        ok(&quadnav(&[
+            "generate",
+            f,
+            "--seed",
+            s,
+            "-q",
+            "-o",
+            file.to_str().unwrap(),
+        ]));
+    }
+    // WHEN a campaign flies them (a pattern, 4 scenes: each file twice, other planner seeds)
+    let out = d.join("c");
+    let pattern = format!("{}/*.toml", scenes.display());
+    ok(&quadnav(&[
+        "campaign",
+        "--scenes",
+        &pattern,
+        "--count",
+        "4",
+        "--controllers",
+        "vrf",
+        "--keep-logs",
+        "--no-report",
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    // THEN scene i is file i mod 2, its planner seed the campaign's scene seed, and every
+    // flight's log is there with the output contract's header.
+    let text = String::from_utf8(read(&out, "flights.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let names: Vec<&str> = rows.iter().map(|r| r[2]).collect();
+    assert_eq!(names, ["forest-3", "windows-4", "forest-3", "windows-4"]);
+    assert!(rows.iter().all(|r| r[1] == "file" && r[3] == r[4]));
+    assert_ne!(rows[0][4], rows[2][4]);
+    for i in 0..4 {
+        let log = out.join(format!("logs/scene-{i:06}/vrf-sweep0.csv"));
+        let head = std::fs::read_to_string(&log).unwrap();
+        assert!(
+            head.starts_with("t,ref_x,ref_y,ref_z,"),
+            "{}",
+            log.display()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
