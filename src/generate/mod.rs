@@ -5,7 +5,7 @@
 //! edited like any other. Generation is a pure function of (family, parameters, seed):
 //!
 //! 1. draw `k = 0, 1, 2, …` uses the ChaCha8 stream seeded with [`sub_seed`]`(seed, k)`;
-//! 2. the family draws a [`SceneSpec`](crate::scene::spec::SceneSpec) from that stream (every
+//! 2. the family draws a [`SceneSpec`] from that stream (every
 //!    length rounded to the millimetre, so the file reads well and round-trips exactly);
 //! 3. the spec is written as TOML text and loaded back with [`scene::parse`], which applies
 //!    every rule of the loader (start and goal inside the bounds and at least the planner
