@@ -44,6 +44,8 @@ pub struct ControlConfig {
     pub vrf: VrfConfig,
     /// Parameters of the safety conditions of §5.5 that are checked and reported.
     pub safety: SafetyParams,
+    /// The CBF-QP safety filter of the `+cbf` controllers (`[control.cbf]`).
+    pub cbf: CbfConfig,
 }
 
 impl Default for ControlConfig {
@@ -58,6 +60,7 @@ impl Default for ControlConfig {
             srf: SrfConfig::default(),
             vrf: VrfConfig::default(),
             safety: SafetyParams::default(),
+            cbf: CbfConfig::default(),
         }
     }
 }
@@ -250,5 +253,116 @@ impl Default for SafetyParams {
             alpha2: 2.0,
             k_vd: 1.0,
         }
+    }
+}
+
+/// The CBF-QP safety filter of the `+cbf` controllers, `[control.cbf]` (docs/SAFETY.md).
+///
+/// Each sensed obstacle primitive i gives the barrier `b_i = d_i − ρ − d_s` (d_i the signed
+/// distance from the vehicle centre, ρ the body's half diagonal, so `b_i ≥ 0` keeps the whole
+/// body `d_s` clear) and the exponential-CBF row `b̈_i + k1 ḃ_i + k0 b_i ≥ 0` on the commanded
+/// acceleration; the ground gives `z − h_z − ground_margin_m`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CbfConfig {
+    /// Class-K gain k0 of the exponential CBF (s⁻²). Default 4 (both poles at −2 s⁻¹).
+    pub k0: f64,
+    /// Class-K gain k1 of the exponential CBF (s⁻¹). Default 4; `k1² ≥ 4 k0` keeps the poles
+    /// real (no overshoot of the barrier).
+    pub k1: f64,
+    /// Safety distance d_s (m) kept between the body's bounding sphere and every obstacle.
+    /// Default 0.05; it covers the attitude loop's lag (docs/SAFETY.md).
+    pub safety_distance_m: f64,
+    /// Height (m) the body's level bottom keeps above the ground z = 0. Default 0.
+    pub ground_margin_m: f64,
+    /// Whether the ground z = 0 is a barrier. Default true.
+    pub ground: bool,
+    /// Largest number of obstacle primitives (nearest first) that get a barrier row. Default 8.
+    pub max_constraints: usize,
+    /// Faces of the polygonal pyramid inscribed in the tilt cone (4 to 32). Default 8.
+    pub polytope_faces: usize,
+    /// Accepted constraint violation of the QP (m/s²). Default 1e-9.
+    pub tolerance: f64,
+    /// Weight w of the slack in the fallback QP `min ‖a − a_nom‖² + w σ²` (dimensionless).
+    /// Default 1e4.
+    pub slack_weight: f64,
+    /// Path-parameter governor: pause the timing law while the filter acts. Default true.
+    pub governor: bool,
+    /// Time constant (s) with which the governor slows down and speeds up the timing law.
+    /// Default 0.3.
+    pub governor_time_constant_s: f64,
+    /// Time (s) the filter must have been inactive before the governor resumes. Default 0.3.
+    pub governor_hold_s: f64,
+    /// Longest total pause (s) of the timing law; the flight lasts at most this much longer.
+    /// Default 30.
+    pub governor_max_delay_s: f64,
+}
+
+impl Default for CbfConfig {
+    fn default() -> Self {
+        CbfConfig {
+            k0: 4.0,
+            k1: 4.0,
+            safety_distance_m: 0.05,
+            ground_margin_m: 0.0,
+            ground: true,
+            max_constraints: 8,
+            polytope_faces: 8,
+            tolerance: 1e-9,
+            slack_weight: 1e4,
+            governor: true,
+            governor_time_constant_s: 0.3,
+            governor_hold_s: 0.3,
+            governor_max_delay_s: 30.0,
+        }
+    }
+}
+
+impl CbfConfig {
+    /// Checks every field; the error names the field (relative to `[control.cbf]`) and what is
+    /// allowed.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let positive = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((name, format!("must be a positive number, got {v}")))
+            }
+        };
+        let nonneg = |name: &'static str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err((name, format!("must be a number ≥ 0, got {v}")))
+            }
+        };
+        positive("k0", self.k0)?;
+        positive("k1", self.k1)?;
+        nonneg("safety_distance_m", self.safety_distance_m)?;
+        nonneg("ground_margin_m", self.ground_margin_m)?;
+        if !(1..=32).contains(&self.max_constraints) {
+            return Err((
+                "max_constraints",
+                format!("must be in 1..=32, got {}", self.max_constraints),
+            ));
+        }
+        if !(4..=32).contains(&self.polytope_faces) {
+            return Err((
+                "polytope_faces",
+                format!("must be in 4..=32, got {}", self.polytope_faces),
+            ));
+        }
+        positive("tolerance", self.tolerance)?;
+        if self.tolerance > 1e-3 {
+            return Err((
+                "tolerance",
+                format!("must be at most 1e-3 m/s², got {}", self.tolerance),
+            ));
+        }
+        positive("slack_weight", self.slack_weight)?;
+        positive("governor_time_constant_s", self.governor_time_constant_s)?;
+        nonneg("governor_hold_s", self.governor_hold_s)?;
+        nonneg("governor_max_delay_s", self.governor_max_delay_s)?;
+        Ok(())
     }
 }

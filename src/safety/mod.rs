@@ -1,5 +1,14 @@
-//! Safety of the impedance closed loop, thesis §5.5: the control barrier function (5.14) and
-//! the sufficient conditions (5.18), (5.19), (5.21) for given gains.
+//! Safety: the thesis's §5.5 monitor — the control barrier function (5.14) on the tracking error
+//! and the sufficient conditions (5.18), (5.19), (5.21) for given gains — and the CBF-QP safety
+//! filter that goes beyond it ([`filter`], with its QP solver [`qp`] and the sensor model
+//! [`sensing`]; docs/SAFETY.md states what it guarantees and under which assumptions).
+
+pub mod filter;
+pub mod qp;
+pub mod sensing;
+
+pub use filter::{ActuationLimits, FilterReport, FilterState, SafetyFilter};
+pub use sensing::{SensedPrimitive, SensingConfig, Sensor};
 
 use crate::control::ControlConfig;
 use crate::math::Vec3;

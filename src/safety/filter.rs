@@ -1,0 +1,390 @@
+//! The CBF-QP safety filter: the nominal commanded acceleration, changed as little as possible
+//! (least squares) so that every barrier row and the actuation limits hold (docs/SAFETY.md).
+//!
+//! Barriers, in the z-up world frame, with a the commanded acceleration (m/s²), r and ṙ the
+//! vehicle's position and velocity, and for each sensed primitive i its centre distance d_i,
+//! outward gradient n_i = ∇d_i, Hessian H_i = ∇²d_i, velocity v_i and acceleration a_i:
+//!
+//! - obstacle i: `b_i = d_i − ρ − d_s` (ρ = body half diagonal: the body box lies inside the
+//!   ball of radius ρ about its centre, so `b_i ≥ 0` ⇒ body-to-obstacle distance ≥ d_s);
+//!   `ḃ_i = n_iᵀ(ṙ − v_i)`, `b̈_i = n_iᵀ(a − a_i) + (ṙ − v_i)ᵀ H_i (ṙ − v_i)`;
+//! - ground: `b_g = z − h_z − ground_margin` (h_z the body's half height), `ḃ_g = ż`, `b̈_g = a_z`;
+//! - each row is the exponential CBF condition `b̈ + k1 ḃ + k0 b ≥ 0`
+//!   (Q. Nguyen, K. Sreenath, "Exponential control barrier functions for enforcing high
+//!   relative-degree safety-critical constraints", ACC 2016), linear in a:
+//!   `n_iᵀ a ≥ n_iᵀ a_i − (ṙ − v_i)ᵀ H_i (ṙ − v_i) − k1 ḃ_i − k0 b_i`.
+//!
+//! Actuation: with `u = a + g e3` the specific thrust, `T = m‖u‖ ∈ [T_min, T_max]` and the tilt
+//! `∠(u, e3) ≤ θ_max` are replaced by an inscribed polytope: the N-sided pyramid inscribed in the
+//! cone, `c_kᵀ u_xy ≤ u_z tan θ_max cos(π/N)` with `c_k` at angles `(2k+1)π/N`, the floor
+//! `u_z ≥ T_min/m` and the ceiling `u_z ≤ (T_max/m) cos θ_max`, inside which every point
+//! satisfies the true limits.
+//!
+//! When the rows and the polytope have no common point the filter says so and falls back to
+//! the slack QP `min ‖a − a_nom‖² + w σ²` with every barrier row relaxed by σ ≥ 0 (m/s²), which
+//! is always feasible; the slack is reported. If even that fails (non-finite data), it brakes:
+//! `a = −k1 ṙ` clipped into the actuation set.
+
+use super::qp::{project, QpError, Row};
+use super::sensing::SensedPrimitive;
+use crate::control::config::CbfConfig;
+use crate::math::{Vec3, GRAVITY};
+
+/// The vehicle's actuation limits as the filter sees them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActuationLimits {
+    /// Mass m (kg).
+    pub mass: f64,
+    /// Smallest thrust T_min (N).
+    pub min_thrust: f64,
+    /// Largest thrust T_max (N).
+    pub max_thrust: f64,
+    /// Largest tilt θ_max of the thrust from vertical (rad).
+    pub max_tilt: f64,
+}
+
+/// What the filter did at one control step (logged per step, summed per flight).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterReport {
+    /// The command was changed (some barrier row would have been violated by the nominal one).
+    pub active: bool,
+    /// The barrier rows and the actuation polytope had no common point.
+    pub infeasible: bool,
+    /// The command came from the fallback (slack QP, or braking if that failed too).
+    pub fallback: bool,
+    /// Slack σ of the fallback QP (m/s²); 0 when the hard QP was solved.
+    pub slack: f64,
+    /// Smallest barrier value b (m) over the rows of this step; +∞ without rows.
+    pub min_barrier: f64,
+    /// Number of barrier rows (obstacle primitives plus the ground).
+    pub rows: usize,
+}
+
+impl Default for FilterReport {
+    fn default() -> Self {
+        FilterReport {
+            active: false,
+            infeasible: false,
+            fallback: false,
+            slack: 0.0,
+            min_barrier: f64::INFINITY,
+            rows: 0,
+        }
+    }
+}
+
+/// The vehicle state the barriers depend on.
+#[derive(Clone, Copy, Debug)]
+pub struct FilterState<'a> {
+    /// Position r (m).
+    pub position: Vec3,
+    /// Velocity ṙ (m/s).
+    pub velocity: Vec3,
+    /// Sensed obstacle primitives (the nearest `max_constraints` are used).
+    pub primitives: &'a [SensedPrimitive],
+}
+
+/// The CBF-QP safety filter for one vehicle.
+#[derive(Clone, Debug)]
+pub struct SafetyFilter {
+    cfg: CbfConfig,
+    limits: ActuationLimits,
+    /// ρ: radius of the ball about the centre that contains the body (m).
+    body_radius: f64,
+    /// h_z: half height of the body (m).
+    body_half_z: f64,
+    /// The actuation polytope as rows on a.
+    polytope: Vec<Row<3>>,
+    /// Barrier rows of the current step (reused).
+    barrier: Vec<Row<3>>,
+    /// All rows of the current QP (reused).
+    rows: Vec<Row<3>>,
+}
+
+fn arr(v: Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+impl SafetyFilter {
+    /// A filter with parameters `cfg`, limits `limits` and body half extents `body_half` (m).
+    pub fn new(cfg: &CbfConfig, limits: ActuationLimits, body_half: Vec3) -> Self {
+        let n = cfg.polytope_faces.max(3);
+        let kappa = limits.max_tilt.tan() * (std::f64::consts::PI / n as f64).cos();
+        let mut polytope = Vec::with_capacity(n + 2);
+        for k in 0..n {
+            let ang = (2 * k + 1) as f64 * std::f64::consts::PI / n as f64;
+            let (s, c) = ang.sin_cos();
+            // κ u_z − c_kᵀ u_xy ≥ 0 with u = a + g e3.
+            polytope.push(Row {
+                normal: [-c, -s, kappa],
+                bound: -kappa * GRAVITY,
+            });
+        }
+        let u_min = limits.min_thrust / limits.mass;
+        let u_max = limits.max_thrust / limits.mass * limits.max_tilt.cos();
+        polytope.push(Row {
+            normal: [0.0, 0.0, 1.0],
+            bound: u_min - GRAVITY,
+        });
+        polytope.push(Row {
+            normal: [0.0, 0.0, -1.0],
+            bound: -(u_max - GRAVITY),
+        });
+        SafetyFilter {
+            cfg: cfg.clone(),
+            limits,
+            body_radius: body_half.length(),
+            body_half_z: body_half.z,
+            polytope,
+            barrier: Vec::with_capacity(cfg.max_constraints + 1),
+            rows: Vec::with_capacity(cfg.max_constraints + n + 3),
+        }
+    }
+
+    /// ρ (m): the body's half diagonal used by the obstacle barriers.
+    pub fn body_radius(&self) -> f64 {
+        self.body_radius
+    }
+
+    /// The commanded acceleration `a_nom` (m/s²) clipped to the true actuation set the way the
+    /// attitude layer clips it: thrust floor, tilt cone, thrust ceiling.
+    pub fn clip_to_actuation(&self, a_nom: Vec3) -> Vec3 {
+        let l = &self.limits;
+        let mut u = a_nom + Vec3::Z * GRAVITY;
+        u.z = u.z.max(l.min_thrust / l.mass);
+        let h = (u.x * u.x + u.y * u.y).sqrt();
+        let max_h = u.z * l.max_tilt.tan();
+        if h > max_h {
+            u.x *= max_h / h;
+            u.y *= max_h / h;
+        }
+        let u_max = l.max_thrust / l.mass;
+        let n = u.length();
+        if n > u_max {
+            u *= u_max / n;
+        }
+        u - Vec3::Z * GRAVITY
+    }
+
+    /// Fills the barrier rows for `state`; returns the smallest barrier value (m).
+    fn build_barrier(&mut self, state: &FilterState<'_>) -> f64 {
+        let (k0, k1) = (self.cfg.k0, self.cfg.k1);
+        self.barrier.clear();
+        let mut min_b = f64::INFINITY;
+        let reach = self.body_radius + self.cfg.safety_distance_m;
+        for p in state.primitives.iter().take(self.cfg.max_constraints) {
+            let b = p.distance - reach;
+            let rel = state.velocity - p.velocity;
+            let b_dot = p.gradient.dot(rel);
+            let curvature = rel.dot(p.hessian * rel);
+            min_b = min_b.min(b);
+            self.barrier.push(Row {
+                normal: arr(p.gradient),
+                bound: p.gradient.dot(p.acceleration) - curvature - k1 * b_dot - k0 * b,
+            });
+        }
+        if self.cfg.ground {
+            let b = state.position.z - self.body_half_z - self.cfg.ground_margin_m;
+            min_b = min_b.min(b);
+            self.barrier.push(Row {
+                normal: [0.0, 0.0, 1.0],
+                bound: -k1 * state.velocity.z - k0 * b,
+            });
+        }
+        min_b
+    }
+
+    /// Filters the nominal commanded acceleration `a_nom` (m/s², world; the thrust's specific
+    /// force minus gravity). Returns the acceleration to command and what the filter did.
+    ///
+    /// The nominal command is returned unchanged (bit for bit) when, clipped to the actuation
+    /// limits as the attitude layer would clip it, it satisfies every barrier row.
+    pub fn filter(&mut self, state: &FilterState<'_>, a_nom: Vec3) -> (Vec3, FilterReport) {
+        let min_barrier = self.build_barrier(state);
+        let mut report = FilterReport {
+            min_barrier,
+            rows: self.barrier.len(),
+            ..FilterReport::default()
+        };
+        let tol = self.cfg.tolerance;
+        let clipped = arr(self.clip_to_actuation(a_nom));
+        let satisfied = self.barrier.iter().all(|r| {
+            let s: f64 = (0..3).map(|i| r.normal[i] * clipped[i]).sum();
+            s - r.bound >= -tol
+        });
+        if satisfied {
+            return (a_nom, report);
+        }
+        report.active = true;
+        self.rows.clear();
+        self.rows.extend_from_slice(&self.barrier);
+        self.rows.extend_from_slice(&self.polytope);
+        match project(&arr(a_nom), &self.rows, tol) {
+            Ok(p) => return (Vec3::from_array(p.x), report),
+            Err(QpError::Infeasible) | Err(QpError::NoConvergence) => report.infeasible = true,
+            Err(QpError::NonFinite) => {}
+        }
+        report.fallback = true;
+        match self.slack_qp(a_nom) {
+            Some((a, slack)) => {
+                report.slack = slack;
+                (a, report)
+            }
+            None => {
+                report.slack = f64::NAN;
+                (
+                    self.clip_to_actuation(-state.velocity * self.cfg.k1),
+                    report,
+                )
+            }
+        }
+    }
+
+    /// The fallback: `min ‖a − a_nom‖² + w σ²` s.t. barrier rows relaxed by σ ≥ 0 and the
+    /// polytope, solved as a projection in `(a, √w σ)`. Returns `(a, σ)`.
+    fn slack_qp(&self, a_nom: Vec3) -> Option<(Vec3, f64)> {
+        let sw = self.cfg.slack_weight.sqrt();
+        let mut rows: Vec<Row<4>> =
+            Vec::with_capacity(self.barrier.len() + self.polytope.len() + 1);
+        for r in &self.barrier {
+            rows.push(Row {
+                normal: [r.normal[0], r.normal[1], r.normal[2], 1.0 / sw],
+                bound: r.bound,
+            });
+        }
+        for r in &self.polytope {
+            rows.push(Row {
+                normal: [r.normal[0], r.normal[1], r.normal[2], 0.0],
+                bound: r.bound,
+            });
+        }
+        rows.push(Row {
+            normal: [0.0, 0.0, 0.0, 1.0],
+            bound: 0.0,
+        });
+        let p = project(&[a_nom.x, a_nom.y, a_nom.z, 0.0], &rows, self.cfg.tolerance).ok()?;
+        Some((Vec3::new(p.x[0], p.x[1], p.x[2]), (p.x[3] / sw).max(0.0)))
+    }
+
+    /// True when `a` (m/s²) lies in the actuation polytope (within the tolerance).
+    pub fn in_polytope(&self, a: Vec3) -> bool {
+        let x = arr(a);
+        self.polytope.iter().all(|r| {
+            let n = (r.normal[0].powi(2) + r.normal[1].powi(2) + r.normal[2].powi(2)).sqrt();
+            let s: f64 = (0..3).map(|i| r.normal[i] * x[i]).sum();
+            (s - r.bound) / n >= -1e-7
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Mat3;
+
+    fn filter() -> SafetyFilter {
+        SafetyFilter::new(
+            &CbfConfig::default(),
+            ActuationLimits {
+                mass: 0.5,
+                min_thrust: 0.05,
+                max_thrust: 4.0 * 0.5 * GRAVITY,
+                max_tilt: 40f64.to_radians(),
+            },
+            Vec3::new(0.175, 0.15, 0.02),
+        )
+    }
+
+    fn wall(distance: f64) -> SensedPrimitive {
+        // A wall in +x, `distance` from the centre: outward normal −x.
+        SensedPrimitive {
+            obstacle: 0,
+            part: 0,
+            distance,
+            gradient: -Vec3::X,
+            hessian: Mat3::ZERO,
+            velocity: Vec3::ZERO,
+            acceleration: Vec3::ZERO,
+        }
+    }
+
+    #[test]
+    fn far_from_obstacles_the_nominal_command_is_unchanged() {
+        let mut f = filter();
+        let prims = [wall(2.5)];
+        let s = FilterState {
+            position: Vec3::new(0.0, 0.0, 5.0),
+            velocity: Vec3::new(1.0, 0.0, 0.0),
+            primitives: &prims,
+        };
+        let a = Vec3::new(0.7, -0.3, 0.2);
+        let (out, rep) = f.filter(&s, a);
+        assert_eq!(out, a);
+        assert!(!rep.active && !rep.fallback);
+        assert!((rep.min_barrier - (2.5 - f.body_radius() - 0.05)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn approaching_a_wall_fast_the_filter_brakes_within_the_limits() {
+        // GIVEN a wall 0.6 m ahead and 2 m/s towards it WHEN the nominal command accelerates on
+        // THEN the filtered one decelerates, satisfies the row and lies in the polytope.
+        let mut f = filter();
+        let prims = [wall(0.6)];
+        let s = FilterState {
+            position: Vec3::new(0.0, 0.0, 1.0),
+            velocity: Vec3::new(2.0, 0.0, 0.0),
+            primitives: &prims,
+        };
+        let (out, rep) = f.filter(&s, Vec3::new(1.0, 0.0, 0.0));
+        assert!(rep.active && !rep.infeasible);
+        assert!(out.x < -1.0, "{out}");
+        let b = 0.6 - f.body_radius() - 0.05;
+        let row = -out.x + 4.0 * (-2.0) + 4.0 * b;
+        assert!(row >= -1e-9, "row {row}");
+        assert!(f.in_polytope(out));
+    }
+
+    #[test]
+    fn an_unsatisfiable_row_triggers_the_reported_slack_fallback() {
+        // GIVEN 8 m/s straight at a wall 0.4 m away: the row asks for 31 m/s² of braking, more
+        // than full thrust at 40° of tilt gives (23 m/s²)
+        // WHEN filtered THEN the hard QP is infeasible, the fallback brakes at the limit and
+        // reports a positive slack.
+        let mut f = filter();
+        let prims = [wall(0.4)];
+        let s = FilterState {
+            position: Vec3::new(0.0, 0.0, 1.0),
+            velocity: Vec3::new(8.0, 0.0, 0.0),
+            primitives: &prims,
+        };
+        let (out, rep) = f.filter(&s, Vec3::ZERO);
+        assert!(rep.infeasible && rep.fallback && rep.active);
+        assert!(rep.slack > 0.0);
+        assert!(f.in_polytope(out));
+        // The strongest braking along −x the polytope allows: (T_max/m) cos θ · tan θ cos(π/8).
+        let max_brake =
+            4.0 * GRAVITY * 40f64.to_radians().sin() * (std::f64::consts::PI / 8.0).cos();
+        assert!(out.x < -0.99 * max_brake, "{out} vs {max_brake}");
+    }
+
+    #[test]
+    fn the_polytope_is_inside_the_true_actuation_set() {
+        let f = filter();
+        let l = f.limits;
+        for i in 0..2000 {
+            let a = Vec3::new(
+                ((i * 37) % 101) as f64 / 101.0 * 30.0 - 15.0,
+                ((i * 53) % 97) as f64 / 97.0 * 30.0 - 15.0,
+                ((i * 71) % 89) as f64 / 89.0 * 40.0 - 12.0,
+            );
+            if f.in_polytope(a) {
+                let u = a + Vec3::Z * GRAVITY;
+                let t = l.mass * u.length();
+                assert!(t >= l.min_thrust - 1e-9 && t <= l.max_thrust + 1e-9);
+                let tilt = (u.z / u.length()).acos();
+                assert!(tilt <= l.max_tilt + 1e-9);
+            }
+        }
+        assert!(f.in_polytope(Vec3::ZERO), "hover is reachable");
+    }
+}

@@ -1,0 +1,344 @@
+//! A small exact dense QP solver for the safety filter: the Euclidean projection of a point
+//! onto a polyhedron, `min ‖x − x₀‖²  s.t.  gᵢᵀ x ≥ hᵢ`, in `N ≤ 4` variables.
+//!
+//! This is the dual active-set method of D. Goldfarb and A. Idnani ("A numerically stable dual
+//! method for solving strictly convex quadratic programs", Math. Programming 27, 1983) with the
+//! Hessian the identity, so the factor `J` of the paper is `I` and every step needs only the
+//! Gram matrix `NᵀN` of the (at most `N`) active normals. The method starts at the
+//! unconstrained optimum `x₀` and adds the most violated row until none is violated; it either
+//! ends at the exact optimum (finitely many steps) or proves the rows infeasible, which is what
+//! the filter's fallback keys on.
+//!
+//! The file depends on nothing else in quadnav, so the same code can be compared against a general
+//! interior-point solver outside quadnav (see docs/SAFETY.md, "Solver").
+
+/// One linear inequality `normalᵀ x ≥ bound` (units of x times those of the normal).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row<const N: usize> {
+    /// Normal `g` (any non-zero length; rows are normalised internally).
+    pub normal: [f64; N],
+    /// Right-hand side `h`.
+    pub bound: f64,
+}
+
+/// The projection found by [`project`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Projection<const N: usize> {
+    /// The optimum x*.
+    pub x: [f64; N],
+    /// Number of rows active at the optimum.
+    pub active: usize,
+    /// Number of primal steps taken (0 when `x₀` already satisfies every row).
+    pub iterations: usize,
+}
+
+/// Why [`project`] returned no point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum QpError {
+    /// The rows have no common point (a row that the active ones cannot be moved to satisfy).
+    #[error("the constraints are infeasible")]
+    Infeasible,
+    /// The iteration limit was reached (only on numerically degenerate input).
+    #[error("the active-set iteration did not converge")]
+    NoConvergence,
+    /// A row or the start point was not finite.
+    #[error("non-finite QP data")]
+    NonFinite,
+}
+
+fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    let mut s = 0.0;
+    for i in 0..N {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+/// Solves the `q × q` system `A y = b` (A symmetric positive definite, `q ≤ 4`) by Gaussian
+/// elimination with partial pivoting; `None` when A is numerically singular.
+fn solve_small(a: &mut [[f64; 4]; 4], b: &mut [f64; 4], q: usize) -> Option<[f64; 4]> {
+    for c in 0..q {
+        let mut piv = c;
+        for r in c + 1..q {
+            if a[r][c].abs() > a[piv][c].abs() {
+                piv = r;
+            }
+        }
+        if a[piv][c].abs() < 1e-14 {
+            return None;
+        }
+        a.swap(c, piv);
+        b.swap(c, piv);
+        for r in c + 1..q {
+            let f = a[r][c] / a[c][c];
+            for k in c..q {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut y = [0.0; 4];
+    for c in (0..q).rev() {
+        let mut s = b[c];
+        for k in c + 1..q {
+            s -= a[c][k] * y[k];
+        }
+        y[c] = s / a[c][c];
+    }
+    Some(y)
+}
+
+/// Projects `x0` onto `{x : gᵢᵀ x ≥ hᵢ for every row}`: `min ‖x − x₀‖²` subject to `rows`.
+///
+/// `tol` is the accepted violation of a row after normalising its normal to unit length (same
+/// units as x). Rows whose normal is zero are ignored when their bound is ≤ `tol` and make the
+/// problem infeasible otherwise.
+///
+/// # Example
+///
+/// ```
+/// use quadnav::safety::qp::{project, Row};
+///
+/// // Project (0, 0) onto x + y ≥ 2: the optimum is (1, 1).
+/// let p = project(&[0.0, 0.0], &[Row { normal: [1.0, 1.0], bound: 2.0 }], 1e-12).unwrap();
+/// assert!((p.x[0] - 1.0).abs() < 1e-12 && (p.x[1] - 1.0).abs() < 1e-12);
+/// ```
+pub fn project<const N: usize>(
+    x0: &[f64; N],
+    rows: &[Row<N>],
+    tol: f64,
+) -> Result<Projection<N>, QpError> {
+    assert!(N <= 4, "qp::project handles at most 4 variables");
+    if x0.iter().any(|v| !v.is_finite()) {
+        return Err(QpError::NonFinite);
+    }
+    let mut x = *x0;
+    // Active set: row indices and their multipliers u ≥ 0.
+    let mut act: [usize; 4] = [0; 4];
+    let mut u: [f64; 4] = [0.0; 4];
+    let mut q = 0usize;
+    let norm = |r: &Row<N>| dot(&r.normal, &r.normal).sqrt();
+    for r in rows {
+        if r.normal.iter().any(|v| !v.is_finite()) || !r.bound.is_finite() {
+            return Err(QpError::NonFinite);
+        }
+        if norm(r) == 0.0 && r.bound > tol {
+            return Err(QpError::Infeasible);
+        }
+    }
+    let unit = |r: &Row<N>| {
+        let n = norm(r);
+        let mut g = r.normal;
+        for v in g.iter_mut() {
+            *v /= n;
+        }
+        (g, r.bound / n)
+    };
+    let max_iter = 8 * (rows.len() + N) + 16;
+    let mut iterations = 0;
+    'outer: for _ in 0..max_iter {
+        // The most violated row not in the active set.
+        let mut p = usize::MAX;
+        let mut worst = -tol;
+        for (j, r) in rows.iter().enumerate() {
+            if norm(r) == 0.0 || act[..q].contains(&j) {
+                continue;
+            }
+            let (g, h) = unit(r);
+            let s = dot(&g, &x) - h;
+            if s < worst {
+                worst = s;
+                p = j;
+            }
+        }
+        if p == usize::MAX {
+            return Ok(Projection {
+                x,
+                active: q,
+                iterations,
+            });
+        }
+        let (gp, hp) = unit(&rows[p]);
+        let mut up = 0.0;
+        // Inner loop: step towards satisfying row p, dropping active rows whose multiplier
+        // would turn negative.
+        for _ in 0..max_iter {
+            let mut r = [0.0; 4];
+            let mut z = gp;
+            if q > 0 {
+                let mut gram = [[0.0; 4]; 4];
+                let mut rhs = [0.0; 4];
+                for a in 0..q {
+                    let (ga, _) = unit(&rows[act[a]]);
+                    for b in 0..q {
+                        let (gb, _) = unit(&rows[act[b]]);
+                        gram[a][b] = dot(&ga, &gb);
+                    }
+                    rhs[a] = dot(&ga, &gp);
+                }
+                r = solve_small(&mut gram, &mut rhs, q).ok_or(QpError::NoConvergence)?;
+                for a in 0..q {
+                    let (ga, _) = unit(&rows[act[a]]);
+                    for i in 0..N {
+                        z[i] -= r[a] * ga[i];
+                    }
+                }
+            }
+            // Partial step: the largest dual step that keeps the active multipliers ≥ 0.
+            let mut t1 = f64::INFINITY;
+            let mut k = usize::MAX;
+            for a in 0..q {
+                if r[a] > 1e-14 {
+                    let t = u[a] / r[a];
+                    if t < t1 {
+                        t1 = t;
+                        k = a;
+                    }
+                }
+            }
+            // Full step: the primal step that makes row p active.
+            let zz = dot(&z, &z);
+            let s = dot(&gp, &x) - hp;
+            let t2 = if zz > 1e-20 { -s / zz } else { f64::INFINITY };
+            let t = t1.min(t2);
+            if !t.is_finite() {
+                return Err(QpError::Infeasible);
+            }
+            iterations += 1;
+            if t2.is_finite() {
+                for i in 0..N {
+                    x[i] += t * z[i];
+                }
+            }
+            for a in 0..q {
+                u[a] -= t * r[a];
+            }
+            up += t;
+            if t2 <= t1 {
+                act[q] = p;
+                u[q] = up;
+                q += 1;
+                continue 'outer;
+            }
+            // Drop active row k (its multiplier reached zero) and retry row p.
+            for a in k..q - 1 {
+                act[a] = act[a + 1];
+                u[a] = u[a + 1];
+            }
+            q -= 1;
+        }
+        return Err(QpError::NoConvergence);
+    }
+    Err(QpError::NoConvergence)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute-force reference: the best feasible point among the projections onto every subset
+    /// of at most N rows taken as equalities (exact for a strictly convex QP in general position).
+    fn brute<const N: usize>(x0: &[f64; N], rows: &[Row<N>]) -> Option<[f64; N]> {
+        let m = rows.len();
+        let mut best: Option<([f64; N], f64)> = None;
+        let feasible = |x: &[f64; N]| {
+            rows.iter()
+                .all(|r| dot(&r.normal, x) - r.bound >= -1e-7 * (1.0 + r.bound.abs()))
+        };
+        let mut consider = |x: [f64; N]| {
+            if feasible(&x) {
+                let d: f64 = (0..N).map(|i| (x[i] - x0[i]).powi(2)).sum();
+                if best.is_none_or(|b| d < b.1) {
+                    best = Some((x, d));
+                }
+            }
+        };
+        consider(*x0);
+        for mask in 1u32..(1 << m) {
+            let idx: Vec<usize> = (0..m).filter(|i| mask & (1 << i) != 0).collect();
+            if idx.len() > N {
+                continue;
+            }
+            let q = idx.len();
+            let mut gram = [[0.0; 4]; 4];
+            let mut rhs = [0.0; 4];
+            for a in 0..q {
+                for b in 0..q {
+                    gram[a][b] = dot(&rows[idx[a]].normal, &rows[idx[b]].normal);
+                }
+                rhs[a] = rows[idx[a]].bound - dot(&rows[idx[a]].normal, x0);
+            }
+            if let Some(l) = solve_small(&mut gram, &mut rhs, q) {
+                let mut x = *x0;
+                for a in 0..q {
+                    for i in 0..N {
+                        x[i] += l[a] * rows[idx[a]].normal[i];
+                    }
+                }
+                consider(x);
+            }
+        }
+        best.map(|b| b.0)
+    }
+
+    #[test]
+    fn unconstrained_optimum_is_returned_when_feasible() {
+        let rows = [Row {
+            normal: [0.0, 0.0, 1.0],
+            bound: -1.0,
+        }];
+        let p = project(&[1.0, 2.0, 3.0], &rows, 1e-12).unwrap();
+        assert_eq!(p.x, [1.0, 2.0, 3.0]);
+        assert_eq!(p.iterations, 0);
+    }
+
+    #[test]
+    fn contradicting_rows_are_infeasible() {
+        let rows = [
+            Row {
+                normal: [1.0, 0.0, 0.0],
+                bound: 1.0,
+            },
+            Row {
+                normal: [-1.0, 0.0, 0.0],
+                bound: 0.0,
+            },
+        ];
+        assert_eq!(
+            project(&[0.0, 0.0, 0.0], &rows, 1e-12),
+            Err(QpError::Infeasible)
+        );
+    }
+
+    #[test]
+    fn agrees_with_brute_force_on_random_problems() {
+        // GIVEN random 3-variable problems with up to 8 rows through a common feasible point
+        // WHEN both solvers run THEN the optima agree to 1e-8.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..400 {
+            let m = 1 + ((rnd() + 1.0) * 4.0) as usize % 8;
+            let feas = [rnd(), rnd(), rnd()];
+            let rows: Vec<Row<3>> = (0..m)
+                .map(|_| {
+                    let n = [rnd(), rnd(), rnd()];
+                    Row {
+                        normal: n,
+                        bound: dot(&n, &feas) - 0.3 * (rnd() + 1.0),
+                    }
+                })
+                .collect();
+            let x0 = [3.0 * rnd(), 3.0 * rnd(), 3.0 * rnd()];
+            let got = project(&x0, &rows, 1e-12).unwrap().x;
+            let want = brute(&x0, &rows).unwrap();
+            for i in 0..3 {
+                assert!((got[i] - want[i]).abs() < 1e-8, "{got:?} vs {want:?}");
+            }
+        }
+    }
+}
