@@ -1,11 +1,14 @@
 //! The whole method on one scene: plan (offline), then fly each controller on the same
 //! reference (online), as thesis chapter 6 does.
 
-use crate::control::{Controller, ControllerKind};
+use crate::control::{Controller, ControllerSpec, FilterEnv};
 use crate::planning::{rrt_connect, Plan, PlanError, Reference, ReferenceError};
-use crate::safety::{check_conditions, SafetyConditions};
+use crate::replan::{Governed, Governor, Replanner};
+use crate::safety::{check_conditions, SafetyConditions, Sensor};
 use crate::scene::Scene;
-use crate::sim::{simulate_with, Flight, FlightOptions, Mission, Summary};
+use crate::sim::{
+    simulate_source, FixedReference, Flight, FlightOptions, Mission, ReferenceSource, Summary,
+};
 use crate::world::Motion;
 
 /// Why a scene could not be prepared for flight.
@@ -104,28 +107,51 @@ impl Prepared {
         }
     }
 
-    /// Flies one of quadnav's controllers (built from the scene's `[control]` parameters) on
-    /// the prepared reference, keeping the full log.
-    pub fn fly(&self, kind: ControllerKind) -> Flight {
-        self.fly_with_options(kind, &FlightOptions::default())
+    /// What a `+cbf` controller's filter senses: the scene's world through its `[sensing]`
+    /// model, seeded from the planner seed recorded with the flight.
+    pub fn filter_env(&self) -> FilterEnv<'_> {
+        let s = &self.scene;
+        FilterEnv {
+            world: &s.world,
+            sensing_range_m: s.sim.sensing_range_m,
+            sensing: &s.sim.sensing,
+            seed: s.planner.seed,
+        }
+    }
+
+    /// Flies one of quadnav's controllers (`vrf`, `vrf+cbf`, …, built from the scene's
+    /// `[control]` parameters) on the prepared reference, keeping the full log.
+    ///
+    /// A plain controller flies the offline reference as planned; a `+cbf` controller flies it
+    /// through the path-parameter governor (`[control.cbf] governor`); with the scene's
+    /// `[replan] enabled` the reference is replaced online ([`crate::replan`]).
+    pub fn fly(&self, spec: impl Into<ControllerSpec>) -> Flight {
+        self.fly_with_options(spec, &FlightOptions::default())
     }
 
     /// As [`Prepared::fly`] with [`FlightOptions`].
-    pub fn fly_with_options(&self, kind: ControllerKind, options: &FlightOptions) -> Flight {
+    pub fn fly_with_options(
+        &self,
+        spec: impl Into<ControllerSpec>,
+        options: &FlightOptions,
+    ) -> Flight {
+        let spec = spec.into();
         let s = &self.scene;
-        let mut controller = kind.build(&s.control, &s.vehicle);
-        self.fly_controller(controller.as_mut(), options)
+        let mut controller = spec.build(&s.control, &s.vehicle, &self.filter_env());
+        let governed = spec.cbf && s.control.cbf.governor;
+        self.fly_source(controller.as_mut(), options, governed)
     }
 
     /// Flies one controller and keeps only its summary (no per-step log is kept): the same
-    /// summary as `self.fly(kind).summary`, for campaigns and bindings.
-    pub fn fly_summary(&self, kind: ControllerKind) -> Summary {
-        self.fly_with_options(kind, &FlightOptions::summary_only())
+    /// summary as `self.fly(spec).summary`, for campaigns and bindings.
+    pub fn fly_summary(&self, spec: impl Into<ControllerSpec>) -> Summary {
+        self.fly_with_options(spec, &FlightOptions::summary_only())
             .summary
     }
 
     /// Flies any [`Controller`] — yours or one of quadnav's — on the prepared reference,
     /// keeping the full log; [`Summary::scene`] names the scene as with [`Prepared::fly`].
+    /// The reference is replanned online when the scene's `[replan] enabled` is set.
     pub fn fly_with(&self, controller: &mut dyn Controller) -> Flight {
         self.fly_controller(controller, &FlightOptions::default())
     }
@@ -136,8 +162,39 @@ impl Prepared {
         controller: &mut dyn Controller,
         options: &FlightOptions,
     ) -> Flight {
-        let mut flight = simulate_with(&self.mission(), controller, options);
-        flight.summary.scene = self.scene.name.clone();
+        self.fly_source(controller, options, false)
+    }
+
+    /// Flies `controller` on the reference source the scene asks for: the replanner with
+    /// `[replan] enabled`, else the governed reference when `governed`, else the fixed one.
+    fn fly_source(
+        &self,
+        controller: &mut dyn Controller,
+        options: &FlightOptions,
+        governed: bool,
+    ) -> Flight {
+        let s = &self.scene;
+        let mut source: Box<dyn ReferenceSource + '_> = if s.replan.enabled {
+            Box::new(Replanner::new(
+                &s.replan,
+                &s.planner,
+                s.bounds,
+                &s.world,
+                Sensor::new(s.sim.sensing.clone(), s.planner.seed),
+                s.sim.sensing_range_m,
+                &self.reference,
+                &s.control.cbf,
+            ))
+        } else if governed {
+            Box::new(Governed::new(
+                &self.reference,
+                Governor::new(&s.control.cbf),
+            ))
+        } else {
+            Box::new(FixedReference(&self.reference))
+        };
+        let mut flight = simulate_source(&self.mission(), controller, options, source.as_mut());
+        flight.summary.scene = s.name.clone();
         flight
     }
 }

@@ -34,6 +34,7 @@ pub mod generate;
 pub mod math;
 pub mod output;
 pub mod planning;
+pub mod replan;
 #[cfg(feature = "report")]
 pub mod report;
 pub mod repulsion;

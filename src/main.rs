@@ -3,7 +3,7 @@
 //! written under `./quadnav-out/`, with the figures and `index.html` of the report.
 
 use clap::{Parser, Subcommand};
-use quadnav::control::ControllerKind;
+use quadnav::control::ControllerSpec;
 use quadnav::experiment::{prepare, Prepared};
 use quadnav::output::write_comparison;
 use quadnav::planning::rrt_connect;
@@ -38,6 +38,9 @@ struct SceneArgs {
     /// Planner seed (same as `--set planner.seed=S`).
     #[arg(long)]
     seed: Option<u64>,
+    /// Replan online around sensed obstacles (same as `--set replan.enabled=true`).
+    #[arg(long)]
+    replan: bool,
 }
 
 /// What `run` and `compare` draw after writing their outputs.
@@ -85,7 +88,7 @@ enum Command {
     Run {
         #[command(flatten)]
         scene: SceneArgs,
-        /// Controller: pd, se3, imp, srf or vrf.
+        /// Controller: pd, se3, imp, srf or vrf, optionally with +cbf (the safety filter).
         #[arg(long, short)]
         controller: String,
         /// Output folder.
@@ -98,7 +101,8 @@ enum Command {
     Compare {
         #[command(flatten)]
         scene: SceneArgs,
-        /// Comma-separated controllers (default: the scene's set, the thesis's for built-ins).
+        /// Comma-separated controllers, each optionally with +cbf (default: the scene's set, the
+        /// thesis's for built-ins).
         #[arg(long, value_delimiter = ',')]
         controllers: Option<Vec<String>>,
         /// Output folder.
@@ -221,14 +225,17 @@ fn load(args: &SceneArgs) -> Result<Scene, String> {
     if let Some(s) = args.seed {
         sets.push(format!("planner.seed={s}"));
     }
+    if args.replan {
+        sets.push("replan.enabled=true".to_string());
+    }
     scene::load(&args.scene, &sets).map_err(|e| e.to_string())
 }
 
-fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>, String> {
+fn parse_controllers(names: &[String]) -> Result<Vec<ControllerSpec>, String> {
     names
         .iter()
         .map(|n| {
-            n.parse::<ControllerKind>()
+            n.parse::<ControllerSpec>()
                 .map_err(|e| format!("--controllers: {e}"))
         })
         .collect()
@@ -252,7 +259,7 @@ fn main() -> ExitCode {
             out,
             report,
         }) => (|| {
-            let kind: ControllerKind = controller
+            let kind: ControllerSpec = controller
                 .parse()
                 .map_err(|e| format!("--controller: {e}"))?;
             let opts = report.options()?;
@@ -415,6 +422,7 @@ fn default_run(quiet: bool) -> Result<(), String> {
                 scene: name.to_string(),
                 set: Vec::new(),
                 seed: None,
+                replan: false,
             })
         })
         .collect::<Result<Vec<Scene>, String>>()?;
@@ -438,7 +446,7 @@ fn default_run(quiet: bool) -> Result<(), String> {
 /// `run` and `compare`: one scene, then the index of that scene.
 fn compare_command(
     args: &SceneArgs,
-    kinds: Vec<ControllerKind>,
+    kinds: Vec<ControllerSpec>,
     out: &Path,
     opts: Option<&ReportOptions>,
     quiet: bool,
@@ -466,7 +474,7 @@ fn compare_command(
 /// `opts`, the scene's report.
 fn compare(
     scene: Scene,
-    kinds: Vec<ControllerKind>,
+    kinds: Vec<ControllerSpec>,
     out: &Path,
     opts: Option<&ReportOptions>,
     quiet: bool,

@@ -10,7 +10,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Header of `<controller>.csv`: the contract columns first, then extra columns.
-pub const CSV_HEADER: &str = "t,ref_x,ref_y,ref_z,x,y,z,vx,vy,vz,roll,pitch,yaw,thrust,tau_x,tau_y,tau_z,fr_x,fr_y,fr_z,eta_min,tracking_error,cbf_h,wx,wy,wz,fe_x,fe_y,fe_z,ground_clearance";
+pub const CSV_HEADER: &str = "t,ref_x,ref_y,ref_z,x,y,z,vx,vy,vz,roll,pitch,yaw,thrust,tau_x,tau_y,tau_z,fr_x,fr_y,fr_z,eta_min,tracking_error,cbf_h,wx,wy,wz,fe_x,fe_y,fe_z,ground_clearance,cbf_active,cbf_slack,cbf_fallback,cbf_min_barrier";
 
 /// Why an output could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -83,6 +83,10 @@ pub fn log_csv(log: &[LogRow]) -> String {
             r.external_force.y,
             r.external_force.z,
             r.ground_clearance,
+            f64::from(u8::from(r.cbf_active)),
+            r.cbf_slack,
+            f64::from(u8::from(r.cbf_fallback)),
+            r.cbf_min_barrier,
         ];
         for (i, x) in v.iter().enumerate() {
             if i > 0 {

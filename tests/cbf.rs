@@ -45,6 +45,7 @@ fn fly_point_mass(world: &World, start: Vec3, v0: Vec3, goal: Vec3, t_end: f64) 
             position: r,
             velocity: v,
             primitives: &prims,
+            external_acceleration: Vec3::ZERO,
         };
         let (a, rep) = filter.filter(&state, a_nom);
         if rep.fallback {
@@ -99,6 +100,7 @@ fn far_from_obstacles_the_nominal_command_passes_bit_for_bit() {
         position: Vec3::new(0.0, 0.0, 3.0),
         velocity: Vec3::new(0.5, 0.2, 0.0),
         primitives: &prims,
+        external_acceleration: Vec3::ZERO,
     };
     // WHEN any moderate nominal command is filtered THEN it comes back unchanged.
     for a in [

@@ -99,5 +99,6 @@ pub fn command_from_force(
         torque,
         repulsive_force: f_r,
         desired_force: f_d,
+        filter: None,
     })
 }

@@ -286,8 +286,15 @@ pub struct CbfConfig {
     /// Weight w of the slack in the fallback QP `min ‖a − a_nom‖² + w σ²` (dimensionless).
     /// Default 1e4.
     pub slack_weight: f64,
-    /// Path-parameter governor: pause the timing law while the filter acts. Default true.
+    /// Path-parameter governor: while the filter acts and the tracking error exceeds
+    /// `governor_error_m`, slow the timing law (to a stop at `governor_error_m +
+    /// governor_span_m`), so that a held-back vehicle does not wind up the controller's spring.
+    /// Default true.
     pub governor: bool,
+    /// Tracking error (m) below which the governor keeps full speed. Default 0.3.
+    pub governor_error_m: f64,
+    /// Extra tracking error (m) over which the governor's speed falls from 1 to 0. Default 0.5.
+    pub governor_span_m: f64,
     /// Time constant (s) with which the governor slows down and speeds up the timing law.
     /// Default 0.3.
     pub governor_time_constant_s: f64,
@@ -311,6 +318,8 @@ impl Default for CbfConfig {
             tolerance: 1e-9,
             slack_weight: 1e4,
             governor: true,
+            governor_error_m: 0.3,
+            governor_span_m: 0.5,
             governor_time_constant_s: 0.3,
             governor_hold_s: 0.3,
             governor_max_delay_s: 30.0,
@@ -360,6 +369,8 @@ impl CbfConfig {
             ));
         }
         positive("slack_weight", self.slack_weight)?;
+        nonneg("governor_error_m", self.governor_error_m)?;
+        positive("governor_span_m", self.governor_span_m)?;
         positive("governor_time_constant_s", self.governor_time_constant_s)?;
         nonneg("governor_hold_s", self.governor_hold_s)?;
         nonneg("governor_max_delay_s", self.governor_max_delay_s)?;

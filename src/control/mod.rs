@@ -9,17 +9,22 @@
 //! | `srf` | impedance + standard repulsive force, eqs. (5.3)–(5.4) | [`impedance`] |
 //! | `vrf` | impedance + velocity-scaled repulsive force, eqs. (5.6)–(5.7), (6.1) | [`impedance`] |
 //!
+//! Each name takes the suffix `+cbf` (`vrf+cbf`, …): the same controller behind the CBF-QP
+//! safety filter ([`filtered`], [`crate::safety::filter`]).
+//!
 //! Default gains give every controller the same translational error dynamics far from
 //! obstacles (natural frequency 2.5 rad/s, damping ratio 1) and the same attitude loop, as the
 //! thesis requires for a fair comparison (§6.1).
 
 pub mod attitude;
 pub mod config;
+pub mod filtered;
 pub mod impedance;
 pub mod pd;
 pub mod se3;
 
-pub use config::{ControlConfig, Coupling, Se3AttitudeLaw};
+pub use config::{CbfConfig, ControlConfig, Coupling, Se3AttitudeLaw};
+pub use filtered::{ControllerSpec, FilterEnv, Filtered};
 
 use crate::math::Vec3;
 use crate::planning::RefPoint;
@@ -59,6 +64,8 @@ pub struct Command {
     pub repulsive_force: Vec3,
     /// Desired force f_d (N, world) handed to the attitude layer.
     pub desired_force: Vec3,
+    /// What the safety filter did (`+cbf` controllers only; `None` for the others).
+    pub filter: Option<crate::safety::FilterReport>,
 }
 
 /// Why a controller refused to produce a command.
@@ -154,9 +161,10 @@ impl fmt::Display for ControllerKind {
     }
 }
 
-/// A controller name that is not one of `pd, se3, imp, srf, vrf`.
+/// A controller name that is not one of `pd, se3, imp, srf, vrf` (each optionally with the
+/// suffix `+cbf`).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown controller `{0}` (allowed: pd, se3, imp, srf, vrf)")]
+#[error("unknown controller `{0}` (allowed: pd, se3, imp, srf, vrf, each optionally with the suffix +cbf, e.g. vrf+cbf)")]
 pub struct UnknownController(pub String);
 
 impl FromStr for ControllerKind {

@@ -112,6 +112,38 @@ impl Controller for Se3 {
             torque,
             repulsive_force: Vec3::ZERO,
             desired_force: f,
+            filter: None,
+        })
+    }
+}
+
+impl Se3 {
+    /// The attitude part of the law for a given desired force `f` (N, world, weight
+    /// compensation included): `F` the tilt-bounded `f`, `T = F·R e3` (3.11), R_d from `F` and
+    /// the yaw `yaw_d` (rad), and the torque (3.10) with ω_d = ω̇_d = 0. The `se3+cbf`
+    /// controller sends its filtered force through here while the filter acts, so that it keeps
+    /// the geometric attitude law; the full law's ω_d, ω̇_d come from the derivatives of the
+    /// nominal F, which a filtered force does not have.
+    pub fn command_from_force(
+        &self,
+        f: Vec3,
+        s: &crate::vehicle::State,
+        yaw_d: f64,
+    ) -> Result<Command, ControlError> {
+        let g = &self.cfg.se3;
+        let (f, rd) = self.desired(f, yaw_d);
+        let rot = s.rotation();
+        let thrust = f.dot(rot * E3).max(0.0);
+        let e_r = 0.5 * vee(rd.transpose() * rot - rot.transpose() * rd);
+        let iw = self.inertia * s.omega;
+        let torque = -Vec3::from_array(g.k_r) * e_r - Vec3::from_array(g.k_omega) * s.omega
+            + s.omega.cross(iw);
+        check_command(Command {
+            thrust,
+            torque,
+            repulsive_force: Vec3::ZERO,
+            desired_force: f,
+            filter: None,
         })
     }
 }

@@ -9,10 +9,11 @@
 //!   ball of radius ρ about its centre, so `b_i ≥ 0` ⇒ body-to-obstacle distance ≥ d_s);
 //!   `ḃ_i = n_iᵀ(ṙ − v_i)`, `b̈_i = n_iᵀ(a − a_i) + (ṙ − v_i)ᵀ H_i (ṙ − v_i)`;
 //! - ground: `b_g = z − h_z − ground_margin` (h_z the body's half height), `ḃ_g = ż`, `b̈_g = a_z`;
+//! - with a known external force f_e the real acceleration is `a + f_e/m`, and `b̈` uses it;
 //! - each row is the exponential CBF condition `b̈ + k1 ḃ + k0 b ≥ 0`
 //!   (Q. Nguyen, K. Sreenath, "Exponential control barrier functions for enforcing high
 //!   relative-degree safety-critical constraints", ACC 2016), linear in a:
-//!   `n_iᵀ a ≥ n_iᵀ a_i − (ṙ − v_i)ᵀ H_i (ṙ − v_i) − k1 ḃ_i − k0 b_i`.
+//!   `n_iᵀ a ≥ n_iᵀ (a_i − f_e/m) − (ṙ − v_i)ᵀ H_i (ṙ − v_i) − k1 ḃ_i − k0 b_i`.
 //!
 //! Actuation: with `u = a + g e3` the specific thrust, `T = m‖u‖ ∈ [T_min, T_max]` and the tilt
 //! `∠(u, e3) ≤ θ_max` are replaced by an inscribed polytope: the N-sided pyramid inscribed in the
@@ -82,6 +83,9 @@ pub struct FilterState<'a> {
     pub velocity: Vec3,
     /// Sensed obstacle primitives (the nearest `max_constraints` are used).
     pub primitives: &'a [SensedPrimitive],
+    /// Known external acceleration f_e/m (m/s²) acting besides thrust and gravity (the
+    /// thesis's known f_e); the rows constrain the real acceleration `a + f_e/m`.
+    pub external_acceleration: Vec3,
 }
 
 /// The CBF-QP safety filter for one vehicle.
@@ -172,6 +176,7 @@ impl SafetyFilter {
         self.barrier.clear();
         let mut min_b = f64::INFINITY;
         let reach = self.body_radius + self.cfg.safety_distance_m;
+        let ext = state.external_acceleration;
         for p in state.primitives.iter().take(self.cfg.max_constraints) {
             let b = p.distance - reach;
             let rel = state.velocity - p.velocity;
@@ -180,7 +185,7 @@ impl SafetyFilter {
             min_b = min_b.min(b);
             self.barrier.push(Row {
                 normal: arr(p.gradient),
-                bound: p.gradient.dot(p.acceleration) - curvature - k1 * b_dot - k0 * b,
+                bound: p.gradient.dot(p.acceleration - ext) - curvature - k1 * b_dot - k0 * b,
             });
         }
         if self.cfg.ground {
@@ -188,7 +193,7 @@ impl SafetyFilter {
             min_b = min_b.min(b);
             self.barrier.push(Row {
                 normal: [0.0, 0.0, 1.0],
-                bound: -k1 * state.velocity.z - k0 * b,
+                bound: -ext.z - k1 * state.velocity.z - k0 * b,
             });
         }
         min_b
@@ -316,6 +321,7 @@ mod tests {
             position: Vec3::new(0.0, 0.0, 5.0),
             velocity: Vec3::new(1.0, 0.0, 0.0),
             primitives: &prims,
+            external_acceleration: Vec3::ZERO,
         };
         let a = Vec3::new(0.7, -0.3, 0.2);
         let (out, rep) = f.filter(&s, a);
@@ -334,6 +340,7 @@ mod tests {
             position: Vec3::new(0.0, 0.0, 1.0),
             velocity: Vec3::new(2.0, 0.0, 0.0),
             primitives: &prims,
+            external_acceleration: Vec3::ZERO,
         };
         let (out, rep) = f.filter(&s, Vec3::new(1.0, 0.0, 0.0));
         assert!(rep.active && !rep.infeasible);
@@ -356,6 +363,7 @@ mod tests {
             position: Vec3::new(0.0, 0.0, 1.0),
             velocity: Vec3::new(8.0, 0.0, 0.0),
             primitives: &prims,
+            external_acceleration: Vec3::ZERO,
         };
         let (out, rep) = f.filter(&s, Vec3::ZERO);
         assert!(rep.infeasible && rep.fallback && rep.active);

@@ -204,6 +204,12 @@ impl Sensor {
         )
     }
 
+    /// Sensed displacement (m) and velocity (m/s) of obstacle `index` at time `t` (s).
+    pub fn sensed_motion(&self, world: &World, index: usize, t: f64) -> (Vec3, Vec3) {
+        let (d, v, _) = self.obstacle_state(world, index, t);
+        (d, v)
+    }
+
     /// Sensed displacement (m), velocity (m/s) and acceleration (m/s²) of obstacle `index`.
     fn obstacle_state(&self, world: &World, index: usize, t: f64) -> (Vec3, Vec3, Vec3) {
         let ob = &world.obstacles[index];

@@ -8,7 +8,7 @@
 
 pub mod spec;
 
-use crate::control::{ControlConfig, ControllerKind, Coupling};
+use crate::control::{ControlConfig, ControllerSpec, Coupling};
 use crate::math::Vec3;
 use crate::planning::{Bounds, PlannerConfig};
 use crate::sim::{Disturbance, SimConfig};
@@ -71,7 +71,7 @@ pub struct Scene {
     /// Reference duration t_d (s).
     pub duration: f64,
     /// Controllers `compare` flies by default.
-    pub controllers: Vec<ControllerKind>,
+    pub controllers: Vec<ControllerSpec>,
     /// Planner settings.
     pub planner: PlannerConfig,
     /// Simulation settings.
@@ -84,6 +84,8 @@ pub struct Scene {
     pub disturbances: Vec<Disturbance>,
     /// Obstacles.
     pub world: World,
+    /// Online replanning (`[replan]`).
+    pub replan: crate::replan::ReplanConfig,
     /// The scene as a TOML table after overrides (for recording with results).
     pub table: toml::Table,
 }
@@ -356,7 +358,7 @@ fn build(spec: SceneSpec, file: &str, table: toml::Table) -> Result<Scene, Scene
     }
     let mut controllers = Vec::new();
     for (i, c) in spec.controllers.iter().enumerate() {
-        let k: ControllerKind = c.parse().map_err(|e: crate::control::UnknownController| {
+        let k: ControllerSpec = c.parse().map_err(|e: crate::control::UnknownController| {
             invalid(f, format!("controllers[{i}]"), e.to_string())
         })?;
         controllers.push(k);
@@ -411,7 +413,14 @@ fn build(spec: SceneSpec, file: &str, table: toml::Table) -> Result<Scene, Scene
             yaw_coefficient: s.yaw_coefficient_m,
             max_rotor_thrust: s.max_rotor_thrust_n,
         }),
+        sensing: spec.sensing.clone(),
     };
+    if let Err((field, message)) = spec.sensing.validate() {
+        return Err(invalid(f, format!("sensing.{field}"), message));
+    }
+    if let Err((field, message)) = spec.replan.validate() {
+        return Err(invalid(f, format!("replan.{field}"), message));
+    }
 
     // [vehicle]
     let v = &spec.vehicle;
@@ -502,6 +511,7 @@ fn build(spec: SceneSpec, file: &str, table: toml::Table) -> Result<Scene, Scene
         control: spec.control,
         disturbances,
         world,
+        replan: spec.replan,
         table,
     })
 }
@@ -563,6 +573,9 @@ fn validate_control(f: &str, c: &ControlConfig, v: &VehicleParams) -> Result<(),
     check_nonneg(f, "control.safety.alpha1", &[c.safety.alpha1])?;
     check_nonneg(f, "control.safety.alpha2", &[c.safety.alpha2])?;
     check_nonneg(f, "control.safety.k_vd", &[c.safety.k_vd])?;
+    if let Err((field, message)) = c.cbf.validate() {
+        return Err(invalid(f, format!("control.cbf.{field}"), message));
+    }
     Ok(())
 }
 

@@ -40,6 +40,12 @@ pub struct SceneSpec {
     /// Controller parameters.
     #[serde(default)]
     pub control: ControlConfig,
+    /// Latency and noise of the sensed obstacle data.
+    #[serde(default)]
+    pub sensing: crate::safety::SensingConfig,
+    /// Online replanning.
+    #[serde(default)]
+    pub replan: crate::replan::ReplanConfig,
     /// Disturbance forces.
     #[serde(default, rename = "disturbance")]
     pub disturbances: Vec<DisturbanceSpec>,

@@ -8,8 +8,8 @@ pub use summary::{Outcome, Summary};
 
 use crate::control::{ControlInput, Controller};
 use crate::math::{Vec3, E3};
-use crate::planning::Reference;
-use crate::safety::cbf;
+use crate::planning::{RefPoint, Reference};
+use crate::safety::{cbf, FilterReport, SensingConfig, Sensor};
 use crate::vehicle::{rk4_step, Input, Mixer, MixerConfig, State, VehicleParams};
 use crate::world::{SensedObstacle, World};
 
@@ -53,6 +53,9 @@ pub struct SimConfig {
     pub max_speed_mps: f64,
     /// The '+' rotor mixer with per-rotor limits (eq. 3.4); `None` applies u directly.
     pub mixer: Option<MixerConfig>,
+    /// Latency and noise of the obstacle data the controllers see (`[sensing]`); the contact
+    /// detector and η_min always use the truth. Default exact.
+    pub sensing: SensingConfig,
 }
 
 impl Default for SimConfig {
@@ -66,6 +69,7 @@ impl Default for SimConfig {
             divergence_distance_m: 10.0,
             max_speed_mps: 30.0,
             mixer: None,
+            sensing: SensingConfig::default(),
         }
     }
 }
@@ -129,6 +133,72 @@ pub struct LogRow {
     pub tracking_error: f64,
     /// CBF h(z) of eq. (5.14) (m²).
     pub cbf_h: f64,
+    /// The safety filter changed the command at this step (`+cbf` controllers).
+    pub cbf_active: bool,
+    /// The filter's QP was infeasible at this step.
+    pub cbf_infeasible: bool,
+    /// The command came from the filter's fallback.
+    pub cbf_fallback: bool,
+    /// Slack σ of the filter's fallback QP (m/s²); 0 otherwise.
+    pub cbf_slack: f64,
+    /// Smallest barrier value the filter saw (m); NaN without the filter or without rows.
+    pub cbf_min_barrier: f64,
+}
+
+/// Where the closed loop takes its reference from, each control step: the fixed timing law
+/// of the offline plan by default ([`FixedReference`]); online re-timing and re-planning
+/// (`crate::replan`) implement it too.
+pub trait ReferenceSource {
+    /// The reference point at time `t` (s), given the measured state and what the safety filter
+    /// did on the previous control step (`None` without a filter or on the first step).
+    fn sample(&mut self, t: f64, state: &State, filter: Option<&FilterReport>) -> RefPoint;
+    /// Time (s) at which the reference reaches its end, as far as known at the last sample.
+    fn end_time(&self) -> f64;
+    /// The latest time (s) [`ReferenceSource::end_time`] can ever report: bounds the flight.
+    fn max_end_time(&self) -> f64 {
+        self.end_time()
+    }
+    /// Number of successful online replans so far.
+    fn replans(&self) -> usize {
+        0
+    }
+    /// Every online replan attempt so far.
+    fn events(&self) -> Vec<ReplanRecord> {
+        Vec::new()
+    }
+}
+
+/// One online replan attempt, as logged in summary.json (`replan_events`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ReplanRecord {
+    /// Time (s).
+    pub t: f64,
+    /// Why (`blocked`: the reference ahead passes too close to a sensed obstacle;
+    /// `held_back`: the safety filter held the vehicle back too long).
+    pub cause: &'static str,
+    /// Whether a new reference was found (otherwise the old one is kept).
+    pub success: bool,
+    /// Wall time of the planning (ms).
+    pub planning_ms: f64,
+    /// Planning took longer than the budget `max_planning_ms`.
+    pub over_budget: bool,
+    /// Length of the new reference (m); 0 when planning failed.
+    pub length_m: f64,
+    /// The planner's error, when planning failed.
+    pub error: Option<String>,
+}
+
+/// The offline reference as it is: its constant-speed timing law (5.1).
+#[derive(Clone, Copy, Debug)]
+pub struct FixedReference<'a>(pub &'a Reference);
+
+impl ReferenceSource for FixedReference<'_> {
+    fn sample(&mut self, t: f64, _state: &State, _filter: Option<&FilterReport>) -> RefPoint {
+        self.0.sample(t)
+    }
+    fn end_time(&self) -> f64 {
+        self.0.duration()
+    }
 }
 
 /// A flown run: the log and its summary.
@@ -209,6 +279,24 @@ pub fn simulate_with(
     controller: &mut dyn Controller,
     options: &FlightOptions,
 ) -> Flight {
+    simulate_source(
+        mission,
+        controller,
+        options,
+        &mut FixedReference(mission.reference),
+    )
+}
+
+/// As [`simulate_with`], with the reference taken from `source` each control step (online
+/// re-timing or re-planning, `crate::replan`); the flight lasts until the settle time after
+/// `source.end_time()` (at most after `source.max_end_time()`). The vehicle starts at rest at
+/// `mission.reference`'s start.
+pub fn simulate_source(
+    mission: &Mission<'_>,
+    controller: &mut dyn Controller,
+    options: &FlightOptions,
+    source: &mut dyn ReferenceSource,
+) -> Flight {
     let sim = mission.sim;
     let vehicle = mission.vehicle;
     let reference = mission.reference;
@@ -216,8 +304,10 @@ pub fn simulate_with(
     let n_sub = sim.substeps();
     let dt_c = 1.0 / sim.control_rate_hz;
     let dt_p = dt_c / n_sub as f64;
-    let t_end = reference.duration() + sim.settle_time_s;
-    let n_ctrl = (t_end / dt_c).round() as usize;
+    let n_max = ((source.max_end_time() + sim.settle_time_s) / dt_c).round() as usize;
+    let n_ctrl = ((source.end_time() + sim.settle_time_s) / dt_c).round() as usize;
+    let sensor = (!sim.sensing.is_exact()).then(|| Sensor::new(sim.sensing.clone(), mission.seed));
+    let mut last_filter: Option<FilterReport> = None;
     let mixer = sim.mixer.map(|config| Mixer { config });
 
     let start_ref = reference.sample(0.0);
@@ -234,9 +324,12 @@ pub fn simulate_with(
     let mut acc = summary::Accumulator::new(mission, controller.name());
     let mut airborne = false;
 
-    for k in 0..=n_ctrl {
+    for k in 0..=n_max {
         let t = k as f64 * dt_c;
-        let r = reference.sample(t);
+        let r = source.sample(t, &state, last_filter.as_ref());
+        let n_ctrl = ((source.end_time() + sim.settle_time_s) / dt_c)
+            .round()
+            .clamp(k as f64, n_max as f64) as usize;
         let f_e = external_force(mission.disturbances, t);
         let body = mission.world.query(
             state.position,
@@ -247,6 +340,15 @@ pub fn simulate_with(
             &mut sensed,
             &mut scratch,
         );
+        if let Some(sensor) = &sensor {
+            sensor.sense_obstacles(
+                mission.world,
+                state.position,
+                t,
+                sim.sensing_range_m,
+                &mut sensed,
+            );
+        }
         let clearance = ground_clearance(&state, half);
         if clearance > 0.02 {
             airborne = true;
@@ -290,7 +392,19 @@ pub fn simulate_with(
             ground_clearance: clearance,
             tracking_error: err,
             cbf_h: cbf(mission.d_s, r.position, state.position),
+            cbf_active: cmd.filter.is_some_and(|f| f.active),
+            cbf_infeasible: cmd.filter.is_some_and(|f| f.infeasible),
+            cbf_fallback: cmd.filter.is_some_and(|f| f.fallback),
+            cbf_slack: cmd.filter.map_or(0.0, |f| f.slack),
+            cbf_min_barrier: cmd.filter.map_or(f64::NAN, |f| {
+                if f.min_barrier.is_finite() {
+                    f.min_barrier
+                } else {
+                    f64::NAN
+                }
+            }),
         };
+        last_filter = cmd.filter;
         acc.record(&row, body.obstacle, airborne, dt_c);
         if options.keep_log {
             log.push(row);
@@ -318,7 +432,8 @@ pub fn simulate_with(
         }
         acc.add_steps(n_sub);
     }
-    let summary = acc.finish(&state, reference.goal());
+    let mut summary = acc.finish(&state, reference.goal(), source.replans());
+    summary.replan_events = source.events();
     Flight { log, summary }
 }
 

@@ -87,6 +87,19 @@ pub struct Summary {
     pub divergence_reason: Option<String>,
     /// Seed of the planner that produced the reference.
     pub seed: u64,
+    /// Time (s) during which the safety filter changed the command (`+cbf` controllers; 0
+    /// otherwise).
+    pub filter_active_s: f64,
+    /// Control steps whose filter QP had no solution within the actuation limits.
+    pub filter_infeasible_steps: usize,
+    /// Control steps commanded by the filter's fallback (slack QP or braking).
+    pub filter_fallback_steps: usize,
+    /// Smallest barrier value b (m) the filter saw (null without the filter or without rows).
+    pub min_barrier: Option<f64>,
+    /// Number of successful online replans (`--replan`; 0 otherwise).
+    pub replans: usize,
+    /// Every online replan attempt: time, cause, planning time, new length.
+    pub replan_events: Vec<super::ReplanRecord>,
 }
 
 pub(super) struct Accumulator {
@@ -132,6 +145,12 @@ impl Accumulator {
                 diverged: false,
                 divergence_reason: None,
                 seed: m.seed,
+                filter_active_s: 0.0,
+                filter_infeasible_steps: 0,
+                filter_fallback_steps: 0,
+                min_barrier: None,
+                replans: 0,
+                replan_events: Vec::new(),
             },
             names: m.world.obstacles.iter().map(|o| o.name.clone()).collect(),
             mass_g: m.vehicle.hover_thrust(),
@@ -182,6 +201,21 @@ impl Accumulator {
         if row.cbf_h < 0.0 {
             s.time_outside_tube_s += dt;
         }
+        if row.cbf_active {
+            s.filter_active_s += dt;
+        }
+        if row.cbf_infeasible {
+            s.filter_infeasible_steps += 1;
+        }
+        if row.cbf_fallback {
+            s.filter_fallback_steps += 1;
+        }
+        if row.cbf_min_barrier.is_finite() {
+            s.min_barrier = Some(
+                s.min_barrier
+                    .map_or(row.cbf_min_barrier, |b| b.min(row.cbf_min_barrier)),
+            );
+        }
         if s.time_to_goal_s.is_none() && (row.position - self.goal).length() <= self.goal_tol {
             s.time_to_goal_s = Some(row.t);
         }
@@ -197,8 +231,9 @@ impl Accumulator {
         self.s.divergence_reason = Some(reason);
     }
 
-    pub(super) fn finish(mut self, state: &State, goal: Vec3) -> Summary {
+    pub(super) fn finish(mut self, state: &State, goal: Vec3, replans: usize) -> Summary {
         let s = &mut self.s;
+        s.replans = replans;
         s.rms_tracking_error_m = (self.sq_err / self.samples.max(1) as f64).sqrt();
         s.final_goal_distance_m = (state.position - goal).length();
         s.flight_time_s = self.last_t;

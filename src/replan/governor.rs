@@ -1,0 +1,143 @@
+//! The path-parameter governor: the reference is flown at a path time σ(t) whose rate
+//! σ̇ ∈ [0, 1] falls while the safety filter holds the vehicle back, so that the reference
+//! waits for the vehicle instead of stretching the controller's spring (the wind-up that pulls
+//! a held-back impedance controller through an unknown obstacle, SPEC "Beyond §5.5").
+//!
+//! Law: while the filter has acted within the last `governor_hold_s`, the target rate is
+//! `clamp(1 − (e − e₀)/E, 0, 1)` with e the tracking error, e₀ = `governor_error_m`,
+//! E = `governor_span_m`; otherwise 1. The rate follows its target with the time constant
+//! `governor_time_constant_s`; the total delay `t − σ` is capped at `governor_max_delay_s`.
+//! The reference point is `r_r(σ)`, its velocity `σ̇ ṙ_r(σ)` and its acceleration
+//! `σ̇² r̈_r(σ) + σ̈ ṙ_r(σ)`: position continuous, velocity continuous.
+
+use crate::control::CbfConfig;
+use crate::math::Vec3;
+use crate::planning::{RefPoint, Reference};
+use crate::safety::FilterReport;
+
+/// Governor state; [`Governor::sample`] advances it by one control step.
+#[derive(Clone, Debug)]
+pub struct Governor {
+    error0: f64,
+    span: f64,
+    tau: f64,
+    hold: f64,
+    max_delay: f64,
+    /// Accumulated delay t − σ (s).
+    delay: f64,
+    /// Current rate σ̇.
+    rate: f64,
+    last_t: Option<f64>,
+    last_active: f64,
+    /// Time (s) at which σ reached the end of the reference, once it has.
+    reached: Option<f64>,
+}
+
+impl Governor {
+    /// A governor with the parameters of `[control.cbf]`.
+    pub fn new(cfg: &CbfConfig) -> Self {
+        Governor {
+            error0: cfg.governor_error_m,
+            span: cfg.governor_span_m,
+            tau: cfg.governor_time_constant_s,
+            hold: cfg.governor_hold_s,
+            max_delay: cfg.governor_max_delay_s,
+            delay: 0.0,
+            rate: 1.0,
+            last_t: None,
+            last_active: f64::NEG_INFINITY,
+            reached: None,
+        }
+    }
+
+    /// The same governor starting at rate `rate` (clamped to [0, 1]) instead of 1.
+    pub fn with_rate(mut self, rate: f64) -> Self {
+        self.rate = rate.clamp(0.0, 1.0);
+        self
+    }
+
+    /// Current delay t − σ (s) of the path time behind the clock.
+    pub fn delay(&self) -> f64 {
+        self.delay
+    }
+
+    /// Current rate σ̇ (1 = the planned timing law).
+    pub fn rate(&self) -> f64 {
+        self.rate
+    }
+
+    /// Longest total delay (s).
+    pub fn max_delay(&self) -> f64 {
+        self.max_delay
+    }
+
+    /// Restarts the bookkeeping of the end (after the reference was replaced).
+    pub fn reset_end(&mut self) {
+        self.reached = None;
+    }
+
+    /// Path time σ (s) at clock time `t` (s).
+    pub fn path_time(&self, t: f64) -> f64 {
+        t - self.delay
+    }
+
+    /// Advances to time `t` (s) with the vehicle at `position` (m) and returns the reference
+    /// point of `reference` at the governed path time.
+    pub fn sample(
+        &mut self,
+        reference: &Reference,
+        t: f64,
+        position: Vec3,
+        filter: Option<&FilterReport>,
+    ) -> RefPoint {
+        let dt = self.last_t.map_or(0.0, |l| (t - l).max(0.0));
+        self.last_t = Some(t);
+        if filter.is_some_and(|f| f.active) {
+            self.last_active = t;
+        }
+        let held = t - self.last_active < self.hold;
+        let target = if held && self.delay < self.max_delay {
+            let e = (reference.sample(t - self.delay).position - position).length();
+            (1.0 - (e - self.error0) / self.span).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let old = self.rate;
+        let new = if target == old {
+            old
+        } else {
+            old + (target - old) * (dt / self.tau).min(1.0)
+        };
+        let rate_dot = if dt > 0.0 { (new - old) / dt } else { 0.0 };
+        // σ advances by the mean rate; the delay by what it lost (exactly 0 at full speed).
+        let lost = 1.0 - 0.5 * (old + new);
+        if lost != 0.0 {
+            self.delay = (self.delay + lost * dt).clamp(0.0, self.max_delay);
+        }
+        self.rate = new;
+        let sigma = t - self.delay;
+        if self.reached.is_none() && sigma >= reference.duration() {
+            self.reached = Some(t);
+        }
+        let p = reference.sample(sigma);
+        RefPoint {
+            position: p.position,
+            velocity: p.velocity * new,
+            acceleration: p.acceleration * (new * new) + p.velocity * rate_dot,
+            yaw: p.yaw,
+            yaw_rate: p.yaw_rate * new,
+        }
+    }
+
+    /// When the governed reference ends (s), as far as known: the time σ reached the end, or
+    /// now plus the path time left at full speed; never beyond `duration + max_delay`.
+    pub fn end_time(&self, duration: f64) -> f64 {
+        match self.reached {
+            Some(t) => t,
+            None => {
+                let t = self.last_t.unwrap_or(0.0);
+                (t + (duration - self.path_time(t)).max(0.0)).min(duration + self.max_delay)
+            }
+        }
+    }
+}

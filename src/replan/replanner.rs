@@ -1,0 +1,352 @@
+//! Online replanning (`--replan`, `[replan]`): when the reference ahead passes too close to a
+//! sensed obstacle the planner did not know (unknown or moving), or the safety filter has held
+//! the vehicle back for too long, RRT-Connect plans again from the vehicle's position over the
+//! known obstacles plus the sensed ones, and the new reference takes over.
+//!
+//! - **Trigger "blocked"**: some point of the reference within `horizon_s` ahead (sampled every
+//!   0.1 s) has a clearance below `margin_m` to an obstacle that is sensed now (within
+//!   `sim.sensing_range_m` of the vehicle), seen through the sensor model, and unknown or
+//!   moving. Moving obstacles are predicted at constant sensed velocity to the instant the
+//!   reference gets there.
+//! - **Trigger "held back"**: the governor's delay grew by more than `held_back_s` since the
+//!   last replan (the filter held the vehicle back that long).
+//! - At most one replan per `min_interval_s`.
+//! - **Planning**: RRT-Connect (the scene's planner settings, seed = scene seed + replan count,
+//!   at most `max_iterations`) from the vehicle position to the goal; the obstacles are the
+//!   known ones at rest and the sensed ones at their sensed position, moving ones swept over
+//!   `horizon_s` at their sensed velocity. Planning is taken as instantaneous in simulated
+//!   time; its wall time is measured and logged, and a plan slower than `max_planning_ms` is
+//!   flagged (`over_budget`) but still used, so that runs stay deterministic.
+//! - **Splice**: the new reference starts at the vehicle position and is flown at the old
+//!   reference's speed; the governor restarts at the current rate σ̇, so the reference velocity
+//!   is continuous in direction-free magnitude and ramps with the governor's time constant.
+
+use super::Governor;
+use crate::control::CbfConfig;
+use crate::math::Vec3;
+use crate::planning::{rrt_connect, Bounds, ClearanceQuery, PlannerConfig, RefPoint, Reference};
+use crate::safety::{FilterReport, Sensor};
+use crate::sim::{ReferenceSource, ReplanRecord};
+use crate::vehicle::State;
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// `[replan]`: online replanning settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReplanConfig {
+    /// Whether to replan online (`--replan` sets it). Default false.
+    pub enabled: bool,
+    /// How far ahead (s of reference) the "blocked" trigger looks. Default 3.
+    pub horizon_s: f64,
+    /// Planning-time budget (ms); slower plans are flagged in the log. Default 100.
+    pub max_planning_ms: f64,
+    /// Shortest time (s) between two replans. Default 1.
+    pub min_interval_s: f64,
+    /// Clearance (m) of the reference ahead below which it counts as blocked. Default 0.35.
+    pub margin_m: f64,
+    /// Governor delay (s) accumulated since the last replan that triggers a replan. Default 1.
+    pub held_back_s: f64,
+    /// Iteration limit of each online plan. Default 5000.
+    pub max_iterations: usize,
+    /// Most replans per flight. Default 20.
+    pub max_replans: usize,
+}
+
+impl Default for ReplanConfig {
+    fn default() -> Self {
+        ReplanConfig {
+            enabled: false,
+            horizon_s: 3.0,
+            max_planning_ms: 100.0,
+            min_interval_s: 1.0,
+            margin_m: 0.35,
+            held_back_s: 1.0,
+            max_iterations: 5000,
+            max_replans: 20,
+        }
+    }
+}
+
+impl ReplanConfig {
+    /// Checks every field; the error names the field (relative to `[replan]`) and what is
+    /// allowed.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        for (name, v) in [
+            ("horizon_s", self.horizon_s),
+            ("max_planning_ms", self.max_planning_ms),
+            ("margin_m", self.margin_m),
+            ("held_back_s", self.held_back_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((name, format!("must be a positive number, got {v}")));
+            }
+        }
+        if !(self.min_interval_s.is_finite() && self.min_interval_s >= 0.0) {
+            return Err((
+                "min_interval_s",
+                format!("must be a number ≥ 0, got {}", self.min_interval_s),
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(("max_iterations", "must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Why a replan was made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReplanCause {
+    /// The reference ahead passes too close to a sensed obstacle.
+    Blocked,
+    /// The filter held the vehicle back too long.
+    HeldBack,
+}
+
+impl ReplanCause {
+    /// The name used in summary.json (`blocked`, `held_back`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ReplanCause::Blocked => "blocked",
+            ReplanCause::HeldBack => "held_back",
+        }
+    }
+}
+
+/// One replan, as logged in summary.json (`replan_events`).
+pub type ReplanEvent = ReplanRecord;
+
+/// What the online planner sees: the known obstacles at rest plus the sensed ones.
+struct SensedWorld<'a> {
+    world: &'a World,
+    /// Sensed obstacles: index, displacement now (m), velocity (m/s).
+    sensed: &'a [(usize, Vec3, Vec3)],
+    horizon: f64,
+}
+
+impl ClearanceQuery for SensedWorld<'_> {
+    fn clearance(&self, p: Vec3) -> f64 {
+        let mut c = self.world.known().clearance(p);
+        for &(i, offset, v) in self.sensed {
+            let ob = &self.world.obstacles[i];
+            let steps = if v.length() > 0.0 { 6 } else { 0 };
+            for k in 0..=steps {
+                let dt = self.horizon * k as f64 / steps.max(1) as f64;
+                for part in ob.parts() {
+                    c = c.min(part.signed_distance(p, offset + v * dt).distance);
+                }
+            }
+        }
+        c
+    }
+}
+
+/// The reference source of `--replan`: the current reference, governed, replaced online.
+pub struct Replanner {
+    cfg: ReplanConfig,
+    planner: PlannerConfig,
+    bounds: Bounds,
+    world: World,
+    sensor: Sensor,
+    range: f64,
+    goal: Vec3,
+    speed: f64,
+    yaw: f64,
+    gov_cfg: CbfConfig,
+    reference: Reference,
+    /// Clock time (s) at which the current reference started.
+    t0: f64,
+    governor: Governor,
+    /// Governor delay accumulated by earlier references (s).
+    delay_before: f64,
+    last_replan: f64,
+    delay_at_replan: f64,
+    max_end: f64,
+    events: Vec<ReplanEvent>,
+    sensed: Vec<(usize, Vec3, Vec3)>,
+}
+
+impl std::fmt::Debug for Replanner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Replanner")
+            .field("events", &self.events)
+            .finish()
+    }
+}
+
+impl Replanner {
+    /// A replanner starting on `reference` in `world` (moving obstacles anchored).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        cfg: &ReplanConfig,
+        planner: &PlannerConfig,
+        bounds: Bounds,
+        world: &World,
+        sensor: Sensor,
+        sensing_range_m: f64,
+        reference: &Reference,
+        governor: &CbfConfig,
+    ) -> Self {
+        let max_end = 3.0 * reference.duration() + governor.governor_max_delay_s;
+        Replanner {
+            cfg: cfg.clone(),
+            planner: planner.clone(),
+            bounds,
+            world: world.clone(),
+            sensor,
+            range: sensing_range_m,
+            goal: reference.goal(),
+            speed: reference.speed(),
+            yaw: reference.yaw(),
+            gov_cfg: governor.clone(),
+            reference: reference.clone(),
+            t0: 0.0,
+            governor: Governor::new(governor),
+            delay_before: 0.0,
+            last_replan: f64::NEG_INFINITY,
+            delay_at_replan: 0.0,
+            max_end,
+            events: Vec::new(),
+            sensed: Vec::new(),
+        }
+    }
+
+    /// Every replan so far.
+    pub fn log(&self) -> &[ReplanEvent] {
+        &self.events
+    }
+
+    /// The reference flown now.
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    /// Fills `self.sensed` with the unknown or moving obstacles sensed from `p` at `t`.
+    fn sense(&mut self, p: Vec3, t: f64) {
+        self.sensed.clear();
+        for (i, ob) in self.world.obstacles.iter().enumerate() {
+            if ob.known && !ob.motion.is_moving() {
+                continue;
+            }
+            let (offset, v) = self.sensor.sensed_motion(&self.world, i, t);
+            let d = ob
+                .parts()
+                .iter()
+                .map(|part| part.signed_distance(p, offset).distance)
+                .fold(f64::INFINITY, f64::min);
+            if d <= self.range {
+                self.sensed.push((i, offset, v));
+            }
+        }
+    }
+
+    /// Whether the reference within the horizon passes closer than the margin to a sensed
+    /// obstacle (predicted at constant velocity).
+    fn blocked(&self, t: f64) -> bool {
+        if self.sensed.is_empty() {
+            return false;
+        }
+        let sigma = self.governor.path_time(t - self.t0);
+        let n = (self.cfg.horizon_s / 0.1).ceil() as usize;
+        for k in 0..=n {
+            let dt = k as f64 * 0.1;
+            let q = self.reference.sample(sigma + dt).position;
+            for &(i, offset, v) in &self.sensed {
+                let ob = &self.world.obstacles[i];
+                for part in ob.parts() {
+                    if part.signed_distance(q, offset + v * dt).distance < self.cfg.margin_m {
+                        return true;
+                    }
+                }
+            }
+            if sigma + dt >= self.reference.duration() {
+                break;
+            }
+        }
+        false
+    }
+
+    fn replan(&mut self, t: f64, p: Vec3, cause: ReplanCause) {
+        let mut planner = self.planner.clone();
+        planner.seed = planner.seed.wrapping_add(1 + self.events.len() as u64);
+        planner.max_iterations = self.cfg.max_iterations;
+        let query = SensedWorld {
+            world: &self.world,
+            sensed: &self.sensed,
+            horizon: self.cfg.horizon_s,
+        };
+        let start = std::time::Instant::now();
+        let result = rrt_connect(&query, &self.bounds, p, self.goal, &planner);
+        let planning_ms = start.elapsed().as_secs_f64() * 1e3;
+        let mut event = ReplanRecord {
+            t,
+            cause: cause.name(),
+            success: false,
+            planning_ms,
+            over_budget: planning_ms > self.cfg.max_planning_ms,
+            length_m: 0.0,
+            error: None,
+        };
+        match result.map_err(|e| e.to_string()).and_then(|plan| {
+            Reference::with_speed(&plan.path, self.speed, self.yaw).map_err(|e| e.to_string())
+        }) {
+            Ok(r) => {
+                event.success = true;
+                event.length_m = r.length();
+                self.delay_before += self.governor.delay();
+                let rate = self.governor.rate();
+                self.reference = r;
+                self.t0 = t;
+                self.governor = Governor::new(&self.gov_cfg).with_rate(rate);
+            }
+            Err(e) => event.error = Some(e),
+        }
+        self.last_replan = t;
+        self.delay_at_replan = self.total_delay();
+        self.events.push(event);
+    }
+
+    fn total_delay(&self) -> f64 {
+        self.delay_before + self.governor.delay()
+    }
+}
+
+impl ReferenceSource for Replanner {
+    fn sample(&mut self, t: f64, state: &State, filter: Option<&FilterReport>) -> RefPoint {
+        let can = self.events.len() < self.cfg.max_replans
+            && t - self.last_replan >= self.cfg.min_interval_s
+            && self.governor.path_time(t - self.t0) < self.reference.duration();
+        if can {
+            self.sense(state.position, t);
+            let cause = if self.total_delay() - self.delay_at_replan > self.cfg.held_back_s {
+                Some(ReplanCause::HeldBack)
+            } else if self.blocked(t) {
+                Some(ReplanCause::Blocked)
+            } else {
+                None
+            };
+            if let Some(c) = cause {
+                self.replan(t, state.position, c);
+            }
+        }
+        self.governor
+            .sample(&self.reference, t - self.t0, state.position, filter)
+    }
+
+    fn end_time(&self) -> f64 {
+        (self.t0 + self.governor.end_time(self.reference.duration())).min(self.max_end)
+    }
+
+    fn max_end_time(&self) -> f64 {
+        self.max_end
+    }
+
+    fn replans(&self) -> usize {
+        self.events.iter().filter(|e| e.success).count()
+    }
+
+    fn events(&self) -> Vec<ReplanRecord> {
+        self.events.clone()
+    }
+}
