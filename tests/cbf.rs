@@ -19,8 +19,10 @@ fn limits() -> ActuationLimits {
 
 const HALF: Vec3 = Vec3::new(0.175, 0.15, 0.02);
 
-/// Flies a double integrator `r̈ = a` (the exact-model assumption of the guarantee) with a PD
-/// towards `goal` filtered at 200 Hz (zero-order hold, exact integration), for `t_end` s.
+/// Flies a double integrator `r̈ = a` (the exact-model assumption of the guarantee) with a
+/// nominal law that flies at 1 m/s towards `goal` (so that the speed stays within what the
+/// 3 m sensing range covers, an assumption of the guarantee), filtered at 200 Hz (zero-order
+/// hold, exact integration), for `t_end` s.
 /// Returns (smallest barrier value over the flight, number of fallback steps).
 fn fly_point_mass(world: &World, start: Vec3, v0: Vec3, goal: Vec3, t_end: f64) -> (f64, usize) {
     let cfg = CbfConfig::default();
@@ -40,7 +42,8 @@ fn fly_point_mass(world: &World, start: Vec3, v0: Vec3, goal: Vec3, t_end: f64) 
             let d = ob.signed_distance(r, t).distance;
             min_b = min_b.min(d - rho);
         }
-        let a_nom = (goal - r) * 6.25 - v * 5.0;
+        let v_des = (goal - r).clamp_length_max(1.0);
+        let a_nom = (v_des - v) * 2.5;
         let state = FilterState {
             position: r,
             velocity: v,
@@ -142,8 +145,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
     /// Forward invariance within the stated assumptions (exact double-integrator model, no
-    /// latency, one convex obstacle moving at ≤ 1 m/s horizontally at constant velocity, start
-    /// inside the safe set `b ≥ 0, ḃ + p b ≥ 0`, nominal PD pulling the vehicle through the
+    /// latency, one convex obstacle moving at ≤ 1 m/s horizontally at constant velocity, vehicle
+    /// speed ≤ 1 m/s when the obstacle comes into the 3 m sensing range, so the state enters
+    /// the safe set `b ≥ 0, ḃ + p b ≥ 0`; nominal law flying the vehicle through the
     /// obstacle): the barrier never goes below −1 mm (the zero-order hold's O(a·dt²) effect at
     /// 200 Hz) and the filter never needs its fallback.
     #[test]
@@ -176,4 +180,169 @@ proptest! {
         prop_assert_eq!(fallbacks, 0);
         prop_assert!(min_b >= -1e-3, "min barrier {}", min_b);
     }
+}
+
+// ---- the filter in the closed loop -----------------------------------------------------------
+
+use quadnav::control::{ControllerKind, ControllerSpec};
+use quadnav::experiment::{prepare, Prepared};
+use quadnav::scene;
+use quadnav::sim::Summary;
+
+const FILTERED: [&str; 5] = ["pd+cbf", "se3+cbf", "imp+cbf", "srf+cbf", "vrf+cbf"];
+
+fn prepared(name: &str, seed: u64, extra: &[&str]) -> Prepared {
+    let mut sets = vec![format!("planner.seed={seed}")];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    let s = scene::load(name, &sets).expect("scene loads");
+    prepare(s).expect("scene plans")
+}
+
+/// Flies every filtered controller on `scene` for seeds 1..=20, two seeds at a time.
+fn filtered_summaries(scene: &str, extra: &[&str]) -> Vec<Summary> {
+    let seeds: Vec<u64> = (1..=20).collect();
+    std::thread::scope(|sc| {
+        let handles: Vec<_> = seeds
+            .chunks(10)
+            .map(|chunk| {
+                sc.spawn(move || {
+                    let mut out = Vec::new();
+                    for &seed in chunk {
+                        let p = prepared(scene, seed, extra);
+                        for c in FILTERED {
+                            out.push(p.fly(c.parse::<ControllerSpec>().unwrap()).summary);
+                        }
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    })
+}
+
+fn assert_clear(summaries: &[Summary], must_reach: bool) {
+    for s in summaries {
+        let tag = format!("{} {} seed {}", s.scene, s.controller, s.seed);
+        assert_eq!(s.contacts, 0, "{tag}: min η_min {}", s.min_eta_min_m);
+        assert!(s.min_eta_min_m > 0.0, "{tag}");
+        assert_eq!(s.filter_fallback_steps, 0, "{tag}");
+        assert!(s.min_barrier.is_some(), "{tag}: the filter ran");
+        assert!(!s.diverged, "{tag}");
+        if must_reach {
+            assert!(s.reached_goal, "{tag}");
+        }
+    }
+}
+
+#[test]
+fn filtered_controllers_never_touch_on_the_thesis_scenes_for_seeds_1_to_20() {
+    // GIVEN the three thesis scenes (office doorways, the outdoor gust, the moving ball)
+    // WHEN every +cbf controller flies them for seeds 1..=20
+    // THEN no contact, no fallback, and the goal is reached.
+    for name in ["office", "outdoor", "moving"] {
+        assert_clear(&filtered_summaries(name, &[]), true);
+    }
+}
+
+#[test]
+fn the_failing_cases_touch_without_the_filter_and_stay_clear_with_it() {
+    // GIVEN the unknown crate in an aisle, a ball crossing at 1 m/s, a ball head-on at 1 m/s
+    for name in [
+        "tests/data/aisle_crate.toml",
+        "tests/data/ball_crossing.toml",
+        "tests/data/ball_head_on.toml",
+    ] {
+        // WHEN vrf flies it THEN it is hit (the failure the filter addresses)
+        let p = prepared(name, 1, &[]);
+        let vrf = p.fly(ControllerKind::Vrf).summary;
+        assert!(vrf.contacts > 0, "{name}: vrf touched in the issue's runs");
+        // WHEN the filtered controllers fly it for seeds 1..=20 THEN no contact; the balls
+        // pass and the goal is reached (the crate blocks the route: reaching needs --replan).
+        let reach = !name.contains("crate");
+        assert_clear(&filtered_summaries(name, &[]), reach);
+    }
+}
+
+#[test]
+fn the_governor_keeps_a_held_back_vehicle_from_winding_up() {
+    // GIVEN the unknown crate on the route, no replanning
+    let p = prepared("tests/data/aisle_crate.toml", 1, &[]);
+    let with = p.fly("vrf+cbf".parse::<ControllerSpec>().unwrap());
+    let without = {
+        let p = prepared(
+            "tests/data/aisle_crate.toml",
+            1,
+            &["control.cbf.governor=false"],
+        );
+        p.fly("vrf+cbf".parse::<ControllerSpec>().unwrap())
+    };
+    // WHEN the vehicle is held in front of the crate (reference at most 30 s late)
+    // THEN with the governor the tracking error stays within e0 + E = 0.8 m while the filter
+    // holds it (before the delay cap), without it the spring stretches over 4 m.
+    let held: Vec<_> = with
+        .log
+        .iter()
+        .filter(|r| r.t > 2.0 && r.t < 20.0)
+        .map(|r| r.tracking_error)
+        .collect();
+    let max_with = held.iter().copied().fold(0.0, f64::max);
+    assert!(max_with < 0.85, "governed tracking error {max_with}");
+    assert!(without.summary.max_tracking_error_m > 4.0);
+    assert_eq!(with.summary.contacts, 0);
+    assert_eq!(without.summary.contacts, 0);
+}
+
+#[test]
+fn far_from_obstacles_a_filtered_flight_is_the_nominal_flight() {
+    // GIVEN a scene whose only obstacle is far from the route, flown above the ground
+    let text = r#"
+name = "open"
+start = [1.0, 1.0, 1.5]
+goal = [9.0, 1.0, 1.5]
+duration = 8.0
+[bounds]
+min = [0.0, 0.0, 0.0]
+max = [10.0, 10.0, 4.0]
+[[obstacle]]
+shape = "sphere"
+center = [5.0, 8.0, 1.5]
+radius = 0.5
+"#;
+    let p = prepare(scene::parse(text, "open.toml", &[]).unwrap()).unwrap();
+    for kind in ControllerKind::ALL {
+        let plain = p.fly(kind);
+        let filtered = p.fly(ControllerSpec { kind, cbf: true });
+        // WHEN flown with and without the filter THEN the trajectories are bit-identical
+        // and the filter never acted.
+        assert_eq!(plain.log.len(), filtered.log.len());
+        for (a, b) in plain.log.iter().zip(&filtered.log) {
+            assert_eq!(a.position, b.position, "{kind} at t = {}", a.t);
+            assert_eq!(a.thrust, b.thrust);
+            assert!(!b.cbf_active);
+        }
+        assert_eq!(filtered.summary.filter_active_s, 0.0);
+        assert!(filtered.summary.min_barrier.is_some());
+    }
+}
+
+#[test]
+fn a_filter_parameter_out_of_range_names_the_field() {
+    let err = scene::load("office", &["control.cbf.k0=-1".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("control.cbf.k0"), "{err}");
+    let err = scene::load("office", &["control.cbf.polytope_faces=2".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("control.cbf.polytope_faces"), "{err}");
+    let err = scene::load("office", &["sensing.latency_s=-0.1".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("sensing.latency_s"), "{err}");
+    let err = "vrf+qp".parse::<ControllerSpec>().unwrap_err().to_string();
+    assert!(err.contains("+cbf"), "{err}");
 }

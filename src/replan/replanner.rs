@@ -12,7 +12,8 @@
 //!   last replan (the filter held the vehicle back that long).
 //! - At most one replan per `min_interval_s`.
 //! - **Planning**: RRT-Connect (the scene's planner settings, seed = scene seed + replan count,
-//!   at most `max_iterations`) from the vehicle position to the goal; the obstacles are the
+//!   at most `max_iterations`, margin raised to `margin_m + 0.05` m but below the start's
+//!   clearance) from the vehicle position to the goal; the obstacles are the
 //!   known ones at rest and the sensed ones at their sensed position, moving ones swept over
 //!   `horizon_s` at their sensed velocity. Planning is taken as instantaneous in simulated
 //!   time; its wall time is measured and logged, and a plan slower than `max_planning_ms` is
@@ -276,6 +277,11 @@ impl Replanner {
             sensed: &self.sensed,
             horizon: self.cfg.horizon_s,
         };
+        // Plan with more clearance than the trigger asks for, so that the new reference is not
+        // "blocked" at once; but never more than the start has, or the start would be invalid.
+        let wanted = planner.margin.max(self.cfg.margin_m + 0.05);
+        let start_clearance = query.clearance(p);
+        planner.margin = wanted.min(0.9 * start_clearance).max(0.0);
         let start = std::time::Instant::now();
         let result = rrt_connect(&query, &self.bounds, p, self.goal, &planner);
         let planning_ms = start.elapsed().as_secs_f64() * 1e3;
