@@ -12,6 +12,9 @@
 //! The file depends on nothing else in quadnav, so the same code can be compared against a general
 //! interior-point solver outside quadnav (see docs/SAFETY.md, "Solver").
 
+// Dense index loops over tiny fixed arrays read as the algebra they implement.
+#![allow(clippy::needless_range_loop)]
+
 /// One linear inequality `normalᵀ x ≥ bound` (units of x times those of the normal).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Row<const N: usize> {
