@@ -90,7 +90,10 @@ fn control_step(c: &mut Criterion) {
         ([0.6, 0.8, 0.0], -3.0),
         ([0.0, 0.0, 1.0], -4.0),
     ] {
-        rows.push(Row { normal: n, bound: h });
+        rows.push(Row {
+            normal: n,
+            bound: h,
+        });
     }
     c.bench_function("qp/project 14 rows", |b| {
         b.iter(|| black_box(project(black_box(&[3.0, 2.0, 0.5]), &rows, 1e-9)))
