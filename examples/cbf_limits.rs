@@ -2,7 +2,7 @@
 //! intruder speed, the sensing latency, the sensing noise and the disturbance force, each
 //! flown by the `+cbf` controllers for several seeds, printing contacts per value as a
 //! Markdown table row. Run: `cargo run --release --example cbf_limits [sweep]` with sweep one
-//! of `speed`, `latency`, `noise`, `velocity_noise`, `force`, `margin` (default: all).
+//! of `speed`, `latency`, `latency_compensated`, `noise`, `velocity_noise`, `force`, `margin` (default: all).
 
 use quadnav::control::ControllerSpec;
 use quadnav::experiment::prepare;
@@ -77,6 +77,22 @@ fn main() {
                     format!("obstacle.0.motion.velocity=[{}, 0.0, 0.0]", -w),
                     format!("obstacle.0.motion.start_time={}", 5.0 - 4.0 / w),
                     format!("sensing.latency_s={l}"),
+                ];
+                row(&format!("{l}"), run(HEAD_ON, &sets, &ALL, 5));
+            }
+        }
+    }
+    if on("latency_compensated") {
+        for w in [1.0, 2.0] {
+            header(&format!(
+                "Sensing latency L (s) with control.cbf.latency_compensation_s = L, {HEAD_ON} at w = {w} m/s, seeds 1..5"
+            ));
+            for l in [0.0, 0.05, 0.1, 0.2, 0.3, 0.5] {
+                let sets = vec![
+                    format!("obstacle.0.motion.velocity=[{}, 0.0, 0.0]", -w),
+                    format!("obstacle.0.motion.start_time={}", 5.0 - 4.0 / w),
+                    format!("sensing.latency_s={l}"),
+                    format!("control.cbf.latency_compensation_s={l}"),
                 ];
                 row(&format!("{l}"), run(HEAD_ON, &sets, &ALL, 5));
             }

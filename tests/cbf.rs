@@ -346,3 +346,32 @@ fn a_filter_parameter_out_of_range_names_the_field() {
     let err = "vrf+qp".parse::<ControllerSpec>().unwrap_err().to_string();
     assert!(err.contains("+cbf"), "{err}");
 }
+
+#[test]
+fn latency_costs_the_intruder_speed_times_the_latency_and_compensation_restores_it() {
+    // GIVEN the head-on ball at 2 m/s and obstacle data 0.1 s old
+    let sets = [
+        "obstacle.0.motion.velocity=[-2.0, 0.0, 0.0]",
+        "obstacle.0.motion.start_time=3.0",
+        "sensing.latency_s=0.1",
+    ];
+    let fly = |extra: Option<&str>| {
+        let mut s: Vec<&str> = sets.to_vec();
+        s.extend(extra);
+        prepared("tests/data/ball_head_on.toml", 1, &s)
+            .fly("vrf+cbf".parse::<ControllerSpec>().unwrap())
+            .summary
+    };
+    let exact = {
+        let p = prepared("tests/data/ball_head_on.toml", 1, &sets[..2]);
+        p.fly("vrf+cbf".parse::<ControllerSpec>().unwrap()).summary
+    };
+    // WHEN the filter uses the stale data THEN the clearance shrinks by w·L = 0.2 m: a contact
+    let late = fly(None);
+    assert!(late.contacts > 0);
+    assert!((exact.min_eta_min_m - late.min_eta_min_m - 0.2).abs() < 0.02);
+    // WHEN it predicts the ball forward by the known latency THEN the clearance is restored
+    let compensated = fly(Some("control.cbf.latency_compensation_s=0.1"));
+    assert_eq!(compensated.contacts, 0);
+    assert!((compensated.min_eta_min_m - exact.min_eta_min_m).abs() < 0.01);
+}

@@ -286,6 +286,9 @@ pub struct CbfConfig {
     /// Weight w of the slack in the fallback QP `min ‖a − a_nom‖² + w σ²` (dimensionless).
     /// Default 1e4.
     pub slack_weight: f64,
+    /// Latency compensation (s): the filter predicts each sensed obstacle this far ahead at its
+    /// sensed velocity; set it to `[sensing] latency_s` when the latency is known. Default 0.
+    pub latency_compensation_s: f64,
     /// Path-parameter governor: while the filter acts and the tracking error exceeds
     /// `governor_error_m`, slow the timing law (to a stop at `governor_error_m +
     /// governor_span_m`), so that a held-back vehicle does not wind up the controller's spring.
@@ -317,6 +320,7 @@ impl Default for CbfConfig {
             polytope_faces: 8,
             tolerance: 1e-9,
             slack_weight: 1e4,
+            latency_compensation_s: 0.0,
             governor: true,
             governor_error_m: 0.3,
             governor_span_m: 0.5,
@@ -369,6 +373,13 @@ impl CbfConfig {
             ));
         }
         positive("slack_weight", self.slack_weight)?;
+        nonneg("latency_compensation_s", self.latency_compensation_s)?;
+        if self.latency_compensation_s > 10.0 {
+            return Err((
+                "latency_compensation_s",
+                format!("must be at most 10 s, got {}", self.latency_compensation_s),
+            ));
+        }
         nonneg("governor_error_m", self.governor_error_m)?;
         positive("governor_span_m", self.governor_span_m)?;
         positive("governor_time_constant_s", self.governor_time_constant_s)?;

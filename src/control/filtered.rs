@@ -187,7 +187,8 @@ impl Filtered {
             se3: (kind == ControllerKind::Se3).then(|| se3::Se3::new(cfg, vehicle)),
             filter: SafetyFilter::new(&cfg.cbf, limits, vehicle.body_half()),
             world: env.world.clone(),
-            sensor: Sensor::new(env.sensing.clone(), env.seed),
+            sensor: Sensor::new(env.sensing.clone(), env.seed)
+                .with_lead(cfg.cbf.latency_compensation_s),
             range: env.sensing_range_m,
             mass: vehicle.mass,
             cfg: cfg.clone(),

@@ -164,6 +164,10 @@ pub struct Sensor {
     pub config: SensingConfig,
     /// Seed of the error stream (recorded with the run).
     pub seed: u64,
+    /// Prediction (s) applied by [`Sensor::sense_primitives`]: each obstacle is moved forward
+    /// by its sensed velocity times this (and ½ its acceleration times its square), to make up
+    /// for a known latency. Default 0.
+    pub lead_s: f64,
 }
 
 /// splitmix64: one step of a counter-based generator.
@@ -187,7 +191,17 @@ fn normals(key: u64) -> Vec3 {
 impl Sensor {
     /// A sensor with the given model and seed.
     pub fn new(config: SensingConfig, seed: u64) -> Self {
-        Sensor { config, seed }
+        Sensor {
+            config,
+            seed,
+            lead_s: 0.0,
+        }
+    }
+
+    /// The same sensor predicting obstacles `lead_s` (s) ahead in [`Sensor::sense_primitives`].
+    pub fn with_lead(mut self, lead_s: f64) -> Self {
+        self.lead_s = lead_s;
+        self
     }
 
     /// Sensed displacement error (m) and velocity error (m/s) of obstacle `index` at time `t`.
@@ -270,7 +284,10 @@ impl Sensor {
     ) {
         out.clear();
         for (index, ob) in world.obstacles.iter().enumerate() {
-            let (offset, velocity, acceleration) = self.obstacle_state(world, index, t);
+            let (mut offset, velocity, acceleration) = self.obstacle_state(world, index, t);
+            if self.lead_s > 0.0 {
+                offset += velocity * self.lead_s + acceleration * (0.5 * self.lead_s * self.lead_s);
+            }
             let centre = ob.bound_center(0.0) - ob.motion.displacement(0.0) + offset;
             if (p - centre).length() - ob.bound_radius() > range {
                 continue;
