@@ -24,7 +24,7 @@ pub mod run;
 pub mod stats;
 pub mod summary;
 
-use crate::control::ControllerKind;
+use crate::control::ControllerSpec;
 use crate::experiment::Prepared;
 use crate::generate::{self, Family, GenerateError, Settings};
 use crate::sim::Flight;
@@ -92,12 +92,12 @@ impl CampaignError {
 }
 
 /// Parses one controller name of a campaign: the one place where campaign controller names
-/// are understood (`pd`, `se3`, `imp`, `srf`, `vrf`).
+/// are understood (`pd`, `se3`, `imp`, `srf`, `vrf`, each optionally with `+cbf`).
 ///
 /// # Errors
 /// [`CampaignError::Flag`] for `--controllers` naming the unknown name and the allowed ones.
-pub fn parse_controller(name: &str) -> Result<ControllerKind, CampaignError> {
-    name.parse::<ControllerKind>()
+pub fn parse_controller(name: &str) -> Result<ControllerSpec, CampaignError> {
+    name.parse::<ControllerSpec>()
         .map_err(|e| CampaignError::flag("--controllers", e.to_string()))
 }
 
@@ -306,15 +306,16 @@ fn parse_sweep(item: &str) -> Result<Sweep, CampaignError> {
         )
     })?;
     let key = key.trim().to_string();
-    if !["control.", "sim.", "vehicle."]
+    if !["control.", "sim.", "vehicle.", "sensing.", "replan."]
         .iter()
         .any(|p| key.starts_with(p))
     {
         return Err(CampaignError::flag(
             "--sweep",
             format!(
-                "`{key}`: only fields under control., sim. or vehicle. can be swept (each \
-                 scene's reference is planned once and flown at every sweep point)"
+                "`{key}`: only fields under control., sim., vehicle., sensing. or replan. can \
+                 be swept (each scene's reference is planned once and flown at every sweep \
+                 point)"
             ),
         ));
     }
