@@ -4,7 +4,7 @@
 
 use super::validate::{self, Checks, Limits};
 use super::{Scene, SceneError};
-use crate::control::{ControlConfig, ControllerKind};
+use crate::control::{ControlConfig, ControllerKind, ControllerSpec};
 use crate::math::Vec3;
 use crate::planning::{Bounds, PlannerConfig};
 use crate::sim::{Disturbance, SimConfig};
@@ -67,9 +67,9 @@ impl Scene {
                 yaw: 0.0,
                 duration,
                 controllers: vec![
-                    ControllerKind::Se3,
-                    ControllerKind::Imp,
-                    ControllerKind::Vrf,
+                    ControllerKind::Se3.into(),
+                    ControllerKind::Imp.into(),
+                    ControllerKind::Vrf.into(),
                 ],
                 planner: PlannerConfig::default(),
                 sim: SimConfig::default(),
@@ -77,6 +77,7 @@ impl Scene {
                 control: ControlConfig::default(),
                 disturbances: Vec::new(),
                 world: World::default(),
+                replan: crate::replan::ReplanConfig::default(),
                 table: toml::Table::new(),
                 limits: Limits::DEFAULT,
             },
@@ -100,9 +101,13 @@ impl SceneBuilder {
         self.scene.yaw = yaw.to_radians();
         self
     }
-    /// Controllers `compare` flies by default.
-    pub fn controllers(mut self, kinds: impl IntoIterator<Item = ControllerKind>) -> Self {
-        self.scene.controllers = kinds.into_iter().collect();
+    /// Controllers `compare` flies by default: [`ControllerKind`]s, or [`ControllerSpec`]s for
+    /// filtered ones (`vrf+cbf`).
+    pub fn controllers<K: Into<ControllerSpec>>(
+        mut self,
+        kinds: impl IntoIterator<Item = K>,
+    ) -> Self {
+        self.scene.controllers = kinds.into_iter().map(Into::into).collect();
         self
     }
     /// Planner settings.

@@ -6,7 +6,7 @@
 use super::spec::{DisturbanceSpec, MotionSpec, ObstacleSpec, SceneSpec, SimSpec, VehicleSpec};
 use super::validate::{limits::*, Checks, Limits};
 use super::{Scene, SceneError};
-use crate::control::ControllerKind;
+use crate::control::ControllerSpec;
 use crate::math::Vec3;
 use crate::sim::{Disturbance, SimConfig};
 use crate::vehicle::{MixerConfig, VehicleParams};
@@ -33,7 +33,7 @@ pub(crate) fn from_spec(
 ) -> Option<Scene> {
     let mut controllers = Vec::new();
     for (i, c) in spec.controllers.iter().enumerate() {
-        match c.parse::<ControllerKind>() {
+        match c.parse::<ControllerSpec>() {
             Ok(k) => controllers.push(k),
             Err(e) => ck.push(format!("controllers[{i}]"), e.to_string()),
         }
@@ -58,6 +58,7 @@ pub(crate) fn from_spec(
             yaw_coefficient: s.yaw_coefficient_m,
             max_rotor_thrust: s.max_rotor_thrust_n,
         }),
+        sensing: spec.sensing.clone(),
     };
     let v = &spec.vehicle;
     let vehicle = VehicleParams {
@@ -111,6 +112,7 @@ pub(crate) fn from_spec(
         control: spec.control,
         disturbances,
         world: World::new(obstacles),
+        replan: spec.replan,
         table,
         limits: Limits::DEFAULT,
     })
@@ -627,11 +629,7 @@ impl Scene {
             goal: self.goal.to_array(),
             yaw_deg: exact_degrees(self.yaw),
             duration: self.duration,
-            controllers: self
-                .controllers
-                .iter()
-                .map(|k| k.name().to_string())
-                .collect(),
+            controllers: self.controllers.iter().map(|k| k.to_string()).collect(),
             planner: self.planner.clone(),
             sim: SimSpec {
                 physics_rate_hz: s.physics_rate_hz,
@@ -653,6 +651,8 @@ impl Scene {
                 max_thrust: self.vehicle.max_thrust,
             },
             control: self.control.clone(),
+            sensing: s.sensing.clone(),
+            replan: self.replan.clone(),
             disturbances: self
                 .disturbances
                 .iter()

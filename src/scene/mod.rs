@@ -14,7 +14,7 @@ pub mod validate;
 pub use builder::{SceneBuilder, BUILT_IN_CODE};
 pub use validate::{Budget, Checks, Limits};
 
-use crate::control::{ControlConfig, ControllerKind};
+use crate::control::{ControlConfig, ControllerSpec};
 use crate::math::Vec3;
 use crate::planning::{Bounds, PlannerConfig};
 use crate::sim::{Disturbance, SimConfig};
@@ -90,7 +90,7 @@ pub struct Scene {
     /// Reference duration t_d (s).
     pub duration: f64,
     /// Controllers `compare` flies by default.
-    pub controllers: Vec<ControllerKind>,
+    pub controllers: Vec<ControllerSpec>,
     /// Planner settings.
     pub planner: PlannerConfig,
     /// Simulation settings.
@@ -103,6 +103,8 @@ pub struct Scene {
     pub disturbances: Vec<Disturbance>,
     /// Obstacles.
     pub world: World,
+    /// Online replanning (`[replan]`).
+    pub replan: crate::replan::ReplanConfig,
     /// The scene file as a TOML table after overrides (empty for a scene built in code; the
     /// effective scene is [`Scene::to_toml`]).
     pub table: toml::Table,
@@ -127,6 +129,7 @@ impl PartialEq for Scene {
             && self.control == o.control
             && self.disturbances == o.disturbances
             && self.world == o.world
+            && self.replan == o.replan
             && self.limits == o.limits
     }
 }

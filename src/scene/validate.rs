@@ -304,6 +304,9 @@ impl Scene {
             ck,
         );
         disturbances(self, ck);
+        if let Err((field, message)) = self.replan.validate() {
+            ck.push(format!("replan.{field}"), message);
+        }
         let world_ok = obstacles(self, ck);
         if world_ok {
             clearances(self, ck);
@@ -640,6 +643,12 @@ fn control(c: &ControlConfig, v: Option<&VehicleParams>, s: &SimConfig, ck: &mut
     ck.range("control.safety.alpha1", &[c.safety.alpha1], 0.0, g, "s⁻²");
     ck.range("control.safety.alpha2", &[c.safety.alpha2], 0.0, g, "s⁻¹");
     ck.range("control.safety.k_vd", &[c.safety.k_vd], 0.0, g, "kg");
+    if let Err((field, message)) = c.cbf.validate() {
+        ck.push(format!("control.cbf.{field}"), message);
+    }
+    if let Err((field, message)) = s.sensing.validate() {
+        ck.push(format!("sensing.{field}"), message);
+    }
 }
 
 fn disturbances(s: &Scene, ck: &mut Checks) {
