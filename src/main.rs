@@ -5,6 +5,7 @@
 use clap::{Parser, Subcommand};
 use quadnav::control::ControllerKind;
 use quadnav::experiment::{prepare, Prepared};
+use quadnav::output::folder::{self, RunFolder};
 use quadnav::output::write_comparison;
 use quadnav::planning::rrt_connect;
 use quadnav::report::{self, Progress, ReportOptions, SceneReport};
@@ -12,6 +13,9 @@ use quadnav::scene::{self, Scene};
 use quadnav::sim::{Flight, Summary};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Largest seed: seeds are written to `scene.toml`, and TOML integers are `i64`.
+const MAX_SEED: u64 = i64::MAX as u64;
 
 #[derive(Parser)]
 #[command(
@@ -35,8 +39,9 @@ struct SceneArgs {
     /// Override a scene field, e.g. `--set control.vrf.k_r=4 --set planner.margin=0.35`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
-    /// Planner seed (same as `--set planner.seed=S`).
-    #[arg(long)]
+    /// Planner seed, 0 to 9223372036854775807 (same as `--set planner.seed=S`; seeds are
+    /// recorded in TOML, whose integers are 64-bit signed).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=MAX_SEED))]
     seed: Option<u64>,
     /// Allow a run above the default budget (physics steps, log rows, planner checks), up to
     /// the ceiling documented in the README ("Scene files").
@@ -118,7 +123,9 @@ enum Command {
         /// Number of trials, with seeds S, S+1, …
         #[arg(long, default_value_t = 1)]
         trials: u64,
-        /// Print one JSON object per trial (keys seed, success, time_s, length_m, vertices).
+        /// Print one JSON object per trial, with the keys seed, success, time_s, length_m,
+        /// vertices, iterations and error (length_m and vertices are null and error says why
+        /// when a trial found no usable path).
         #[arg(long)]
         json: bool,
         /// Draw the first trial's trees and path to FILE (.png or .svg).
@@ -201,6 +208,13 @@ enum Command {
     },
     /// List the built-in scenes.
     Scenes,
+    /// Check a results folder against its manifest.json: every file's size and SHA-256, files
+    /// the manifest does not list, and runs that are writing or did not finish. Exit status 0
+    /// when the folder is complete, 1 when it is not.
+    Verify {
+        /// The output folder (the `--out` of the run).
+        dir: PathBuf,
+    },
     /// Scene files.
     Scene {
         #[command(subcommand)]
@@ -214,6 +228,16 @@ enum SceneAction {
     Show {
         /// Built-in scene name.
         name: String,
+    },
+    /// Validate scene files without flying them: prints `FILE: ok` or every error found.
+    /// Exit status 0 when all are valid, 1 when one is not.
+    Check {
+        /// Scene files (or built-in names).
+        #[arg(required = true, value_name = "FILE")]
+        files: Vec<String>,
+        /// Override a field before checking, as for `run`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
 }
 
@@ -234,27 +258,64 @@ fn load(args: &SceneArgs) -> Result<Scene, String> {
 }
 
 fn parse_controllers(names: &[String]) -> Result<Vec<ControllerKind>, String> {
-    names
+    let kinds = names
         .iter()
         .map(|n| {
             n.parse::<ControllerKind>()
                 .map_err(|e| format!("--controllers: {e}"))
         })
-        .collect()
+        .collect::<Result<Vec<_>, String>>()?;
+    no_duplicates(&kinds).map_err(|k| {
+        format!(
+            "--controllers: `{}` is given twice (each controller writes one {}.csv; list each once)",
+            k.name(),
+            k.name()
+        )
+    })?;
+    Ok(kinds)
+}
+
+/// The first controller listed twice, if any.
+fn no_duplicates(kinds: &[ControllerKind]) -> Result<(), ControllerKind> {
+    for (i, k) in kinds.iter().enumerate() {
+        if kinds[..i].contains(k) {
+            return Err(*k);
+        }
+    }
+    Ok(())
+}
+
+/// Takes the output folder for this run (see `quadnav::output::folder`), telling the user
+/// when an unfinished run's leftovers are being replaced.
+fn take_folder(out: &Path, quiet: bool) -> Result<RunFolder, String> {
+    let f = RunFolder::acquire(out).map_err(|e| e.to_string())?;
+    if let (Some(s), false) = (f.taken_over(), quiet) {
+        eprintln!(
+            "note: {} was left by a run{} that did not finish; its {} file(s) are removed",
+            out.display(),
+            s.pid.map(|p| format!(" (PID {p})")).unwrap_or_default(),
+            s.files
+        );
+    }
+    Ok(f)
 }
 
 fn main() -> ExitCode {
     // Rust ignores SIGPIPE, which turns a closed pipe (`quadnav plan office | head`) into a
     // panic in println!; the default action ends the process quietly, as other tools do.
+    // A file-size limit (`ulimit -f`) kills a process with SIGXFSZ by default; ignored, the
+    // write fails with EFBIG instead, and quadnav removes its temporary file and says which
+    // file could not be written.
     #[cfg(unix)]
-    // SAFETY: setting a signal disposition to SIG_DFL at start-up, before any thread exists.
+    // SAFETY: setting signal dispositions at start-up, before any thread exists.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
     let cli = Cli::parse();
     let quiet = cli.quiet;
-    let result = match cli.command {
-        None => default_run(quiet),
+    let result: Result<(), Failure> = match cli.command {
+        None => default_run(quiet).map_err(Failure::from),
         Some(Command::Run {
             scene,
             controller,
@@ -266,7 +327,8 @@ fn main() -> ExitCode {
                 .map_err(|e| format!("--controller: {e}"))?;
             let opts = report.options()?;
             compare_command(&scene, vec![kind], &out, opts.as_ref(), quiet)
-        })(),
+        })()
+        .map_err(Failure::from),
         Some(Command::Compare {
             scene,
             controllers,
@@ -279,20 +341,21 @@ fn main() -> ExitCode {
             };
             let opts = report.options()?;
             compare_command(&scene, kinds, &out, opts.as_ref(), quiet)
-        })(),
+        })()
+        .map_err(Failure::from),
         Some(Command::Plan {
             scene,
             trials,
             json,
             plot,
-        }) => plan(&scene, trials, json, plot.as_deref(), quiet),
+        }) => plan(&scene, trials, json, plot.as_deref(), quiet).map_err(Failure::from),
         Some(Command::Generate {
             family,
             seed,
             set,
             out,
         }) => quadnav::generate::command_line(&family, seed, &set, out.as_deref(), quiet)
-            .map_err(|e| e.to_string()),
+            .map_err(|e| Failure::Error(e.to_string())),
         Some(Command::Campaign {
             family,
             scenes,
@@ -351,7 +414,8 @@ fn main() -> ExitCode {
                 );
             }
             Ok(())
-        })(),
+        })()
+        .map_err(Failure::from),
         Some(Command::Merge {
             dirs,
             out,
@@ -360,7 +424,8 @@ fn main() -> ExitCode {
             let summary =
                 quadnav::campaign::merge::merge(&dirs, &out).map_err(|e| e.to_string())?;
             campaign_outputs(&out, &summary, no_report, quiet)
-        })(),
+        })()
+        .map_err(Failure::from),
         Some(Command::Scenes) => {
             for (name, text) in scene::BUILTIN {
                 let desc = text
@@ -372,6 +437,10 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
+        Some(Command::Verify { dir }) => verify(&dir, quiet),
+        Some(Command::Scene {
+            action: SceneAction::Check { files, set },
+        }) => scene_check(&files, &set, quiet),
         Some(Command::Scene {
             action: SceneAction::Show { name },
         }) => match scene::builtin_text(&name) {
@@ -379,17 +448,18 @@ fn main() -> ExitCode {
                 print!("{t}");
                 Ok(())
             }
-            None => Err(format!(
+            None => Err(Failure::Error(format!(
                 "`{name}` is not a built-in scene (built-ins: office, outdoor, moving)"
-            )),
+            ))),
         },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Err(Failure::Error(e)) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
         }
+        Err(Failure::Findings) => ExitCode::from(1),
     }
 }
 
@@ -414,6 +484,83 @@ fn campaign_outputs(
     Ok(())
 }
 
+/// How a command failed: exit status 2 with a message, or 1 when a check (`verify`,
+/// `scene check`) ran and reported what it found.
+enum Failure {
+    Error(String),
+    Findings,
+}
+
+impl From<String> for Failure {
+    fn from(e: String) -> Self {
+        Failure::Error(e)
+    }
+}
+
+fn verify(dir: &Path, quiet: bool) -> Result<(), Failure> {
+    let v = folder::verify(dir).map_err(|e| e.to_string())?;
+    if v.is_complete() {
+        if !quiet {
+            println!(
+                "{}: complete, {} files ({} bytes) match {}",
+                dir.display(),
+                v.ok_files,
+                v.ok_bytes,
+                folder::MANIFEST_FILE
+            );
+        }
+        return Ok(());
+    }
+    if !quiet {
+        println!(
+            "{}: INCOMPLETE, {} problem(s); {} file(s) match",
+            dir.display(),
+            v.problems.len(),
+            v.ok_files
+        );
+        for p in &v.problems {
+            println!("  {p}");
+        }
+        if v.problems.contains(&folder::Problem::NoManifest)
+            && dir
+                .parent()
+                .is_some_and(|p| p.join(folder::MANIFEST_FILE).exists())
+        {
+            println!(
+                "  (the manifest of a run is in its --out folder: try `quadnav verify {}`)",
+                dir.parent()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            );
+        }
+    }
+    Err(Failure::Findings)
+}
+
+fn scene_check(files: &[String], set: &[String], quiet: bool) -> Result<(), Failure> {
+    let mut bad = 0;
+    for f in files {
+        match scene::load(f, set) {
+            Ok(_) => {
+                if !quiet {
+                    println!("{f}: ok");
+                }
+            }
+            Err(e) => {
+                bad += 1;
+                eprintln!("error: {e}");
+            }
+        }
+    }
+    if bad > 0 {
+        if !quiet && files.len() > 1 {
+            eprintln!("{bad} of {} scene file(s) invalid", files.len());
+        }
+        return Err(Failure::Findings);
+    }
+    Ok(())
+}
+
 fn default_run(quiet: bool) -> Result<(), String> {
     let out = PathBuf::from("quadnav-out");
     let opts = ReportOptions::default();
@@ -421,6 +568,7 @@ fn default_run(quiet: bool) -> Result<(), String> {
         .iter()
         .map(|(name, _)| Scene::builtin(name).map_err(|e| e.to_string()))
         .collect::<Result<Vec<Scene>, String>>()?;
+    let folder = take_folder(&out, quiet)?;
     let total = scenes.iter().map(|s| s.controllers.len() as u64).sum();
     let progress = Progress::new(total, !quiet);
     let mut reports = Vec::with_capacity(scenes.len());
@@ -430,6 +578,7 @@ fn default_run(quiet: bool) -> Result<(), String> {
         }
     }
     let index = report::write_index(&out, &reports).map_err(|e| e.to_string())?;
+    folder.finish().map_err(|e| e.to_string())?;
     progress.finish();
     if !quiet {
         println!("outputs written under {}", out.display());
@@ -452,15 +601,19 @@ fn compare_command(
     } else {
         kinds.len()
     };
+    let folder = take_folder(out, quiet)?;
     let progress = Progress::new(n as u64, !quiet);
     let report = compare(scene, kinds, out, opts, quiet, &progress)?;
-    if let Some(r) = report {
-        let index =
-            report::write_index(out, std::slice::from_ref(&r)).map_err(|e| e.to_string())?;
-        progress.finish();
-        if !quiet {
-            println!("report: {}", index.display());
+    let index = match report {
+        Some(r) => {
+            Some(report::write_index(out, std::slice::from_ref(&r)).map_err(|e| e.to_string())?)
         }
+        None => None,
+    };
+    folder.finish().map_err(|e| e.to_string())?;
+    progress.finish();
+    if let (Some(index), false) = (index, quiet) {
+        println!("report: {}", index.display());
     }
     Ok(())
 }
@@ -476,6 +629,14 @@ fn compare(
     progress: &Progress,
 ) -> Result<Option<SceneReport>, String> {
     let kinds = if kinds.is_empty() {
+        no_duplicates(&scene.controllers).map_err(|k| {
+            format!(
+                "{}: field `controllers`: `{}` is listed twice (each controller writes one {}.csv; list each once)",
+                scene.source,
+                k.name(),
+                k.name()
+            )
+        })?;
         scene.controllers.clone()
     } else {
         kinds
@@ -591,12 +752,17 @@ fn plan(
     }
     let scene = load(args)?;
     let base = scene.planner.seed;
+    if base > MAX_SEED || trials - 1 > MAX_SEED - base {
+        return Err(format!(
+            "--trials: the seeds {base}..{base}+{trials}-1 go beyond {MAX_SEED}, the largest seed (seeds are TOML integers); use a smaller --seed or fewer --trials"
+        ));
+    }
     let mut times = Vec::new();
     let mut lengths = Vec::new();
     let mut last_error = None;
     for k in 0..trials {
         let mut cfg = scene.planner.clone();
-        cfg.seed = base.wrapping_add(k);
+        cfg.seed = base + k;
         let t0 = std::time::Instant::now();
         let res = rrt_connect(
             &scene.world.known(),
@@ -604,7 +770,9 @@ fn plan(
             scene.start,
             scene.goal,
             &cfg,
-        );
+        )
+        .map_err(|e| (e.to_string(), e.iterations(), e.vertices()))
+        .and_then(usable);
         let elapsed = t0.elapsed().as_secs_f64();
         let trial = match &res {
             Ok(p) => Trial {
@@ -621,9 +789,9 @@ fn plan(
                 success: false,
                 time_s: elapsed,
                 length_m: None,
-                vertices: Some(e.vertices()),
-                iterations: Some(e.iterations()),
-                error: Some(e.to_string()),
+                vertices: Some(e.2),
+                iterations: Some(e.1),
+                error: Some(e.0.clone()),
             },
         };
         match &res {
@@ -631,7 +799,7 @@ fn plan(
                 times.push(p.time_s);
                 lengths.push(p.length_m);
             }
-            Err(e) => last_error = Some(format!("seed {}: {e}", cfg.seed)),
+            Err((e, ..)) => last_error = Some(format!("seed {}: {e}", cfg.seed)),
         }
         if json {
             println!("{}", serde_json::to_string(&trial).unwrap_or_default());
@@ -654,7 +822,7 @@ fn plan(
                         }
                     }
                 }
-                Err(e) => println!("seed {}: failed: {e}", cfg.seed),
+                Err((e, ..)) => println!("seed {}: failed: {e}", cfg.seed),
             }
         }
         if let (0, Some(file)) = (k, plot) {
@@ -665,7 +833,9 @@ fn plan(
                         println!("plan drawn to {}", file.display());
                     }
                 }
-                Err(e) => return Err(format!("--plot: seed {}: planning failed: {e}", cfg.seed)),
+                Err((e, ..)) => {
+                    return Err(format!("--plot: seed {}: planning failed: {e}", cfg.seed))
+                }
             }
         }
     }
@@ -684,6 +854,26 @@ fn plan(
         );
     }
     Ok(())
+}
+
+/// The error of an unusable plan: message, iterations run, vertices of both trees.
+type TrialError = (String, usize, usize);
+
+/// A plan that can be flown: a finite, non-zero length and at least two waypoints.
+fn usable(p: quadnav::planning::Plan) -> Result<quadnav::planning::Plan, TrialError> {
+    if p.path.len() >= 2 && p.length_m.is_finite() && p.length_m > 0.0 {
+        Ok(p)
+    } else {
+        Err((
+            format!(
+                "no usable path: length {} m with {} waypoint(s) (start and goal coincide?)",
+                p.length_m,
+                p.path.len()
+            ),
+            p.iterations,
+            p.vertices,
+        ))
+    }
 }
 
 /// Median of a non-empty slice (sorts it).

@@ -9,6 +9,8 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+pub mod folder;
+
 /// Header of `<controller>.csv`: the contract columns first, then extra columns.
 pub const CSV_HEADER: &str = "t,ref_x,ref_y,ref_z,x,y,z,vx,vy,vz,roll,pitch,yaw,thrust,tau_x,tau_y,tau_z,fr_x,fr_y,fr_z,eta_min,tracking_error,cbf_h,wx,wy,wz,fe_x,fe_y,fe_z,ground_clearance";
 
@@ -22,7 +24,10 @@ pub struct OutputError {
     pub source: std::io::Error,
 }
 
-/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+/// Writes `bytes` to `path` atomically (temporary file `.NAME.tmp-PID` in the same folder, then
+/// rename). On any error the temporary file is removed, so a full disk or a file-size limit
+/// leaves nothing behind but the error. Inside a folder held by a [`folder::RunFolder`] the
+/// file is also recorded in that run's journal and manifest.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let err = |source| OutputError {
         path: path.to_path_buf(),
@@ -33,16 +38,28 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
             std::fs::create_dir_all(dir).map_err(err)?;
         }
     }
+    folder::record(path, bytes).map_err(err)?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let mut f = std::fs::File::create(&tmp).map_err(err)?;
+    let tmp = TempFile(path.with_file_name(format!(".{name}.tmp-{}", std::process::id())));
+    let mut f = std::fs::File::create(&tmp.0).map_err(err)?;
     f.write_all(bytes).map_err(err)?;
     f.sync_all().map_err(err)?;
     drop(f);
-    std::fs::rename(&tmp, path).map_err(err)
+    std::fs::rename(&tmp.0, path).map_err(err)?;
+    std::mem::forget(tmp);
+    Ok(())
+}
+
+/// A temporary file removed when dropped (on every error path of [`write_atomic`]).
+struct TempFile(PathBuf);
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }
 
 /// The log as CSV text with [`CSV_HEADER`]. Numbers use Rust's shortest round-trip format, so
@@ -163,4 +180,27 @@ pub fn to_json<T: Serialize + ?Sized>(v: &T) -> String {
     let mut s = serde_json::to_string_pretty(v).unwrap_or_else(|_| "null".into());
     s.push('\n');
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_write_leaves_no_temporary_file() {
+        // GIVEN a target that cannot be replaced by a file (a folder with a file inside)
+        let d = std::env::temp_dir().join(format!("quadnav-atomic-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(d.join("vrf.csv")).unwrap();
+        std::fs::write(d.join("vrf.csv/inside"), b"x").unwrap();
+        // WHEN writing it THEN the rename fails, the error names the file, and no temp is left
+        let e = write_atomic(&d.join("vrf.csv"), b"data").unwrap_err();
+        assert_eq!(e.path, d.join("vrf.csv"));
+        let left: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(left, vec!["vrf.csv".to_string()]);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 }
