@@ -220,3 +220,454 @@ fn bad_input_gets_an_error_naming_what_is_wrong_and_no_panic() {
         assert!(err.contains(word), "{args:?}: `{err}` lacks `{word}`");
     }
 }
+
+// ---- results folders: one run at a time, a manifest written last, nothing stale ------------
+
+fn verify(dir: &Path) -> (bool, String) {
+    let o = quadnav(&["verify", dir.to_str().unwrap()], dir);
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+    )
+}
+
+fn files_of(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_folder_held_by_a_run_refuses_a_second_one_naming_folder_and_holder() {
+    // GIVEN a finished run's folder, then held by a run (this test process)
+    let dir = temp("busy");
+    let o = quadnav(
+        &[
+            "run",
+            "moving",
+            "--controller",
+            "vrf",
+            "--no-report",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(dir.join("o/moving/vrf.csv")).unwrap();
+    let held = quadnav::output::folder::RunFolder::acquire(&dir.join("o")).unwrap();
+    // WHEN a second run writes into it
+    let o = quadnav(
+        &[
+            "run",
+            "moving",
+            "--controller",
+            "se3",
+            "--no-report",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    // THEN it fails, names the folder and the holder's PID, and changes nothing
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("`o`") && err.contains("in use"), "{err}");
+    assert!(
+        err.contains(&format!("PID {}", std::process::id())),
+        "{err}"
+    );
+    assert!(!dir.join("o/moving/se3.csv").exists());
+    assert_eq!(std::fs::read(dir.join("o/moving/vrf.csv")).unwrap(), before);
+    drop(held);
+    // AND once released the folder is still the first run's, complete
+    let (ok, out) = verify(&dir.join("o"));
+    assert!(ok, "{out}");
+}
+
+#[test]
+fn two_runs_at_once_into_one_folder_never_leave_a_silent_mix() {
+    // GIVEN two runs of different controllers started together into one folder
+    let dir = temp("race");
+    let spawn = |c: &str| {
+        Command::new(env!("CARGO_BIN_EXE_quadnav"))
+            .args(["run", "outdoor", "--controller", c, "--out", "o", "-q"])
+            .current_dir(&dir)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn("se3"), spawn("vrf"));
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    // THEN each either succeeded or was refused because the other held the folder
+    for o in [&a, &b] {
+        assert!(
+            o.status.success() || stderr(o).contains("in use by another quadnav run"),
+            "{}",
+            stderr(o)
+        );
+    }
+    // AND the folder holds exactly one run's files, which its manifest vouches for
+    let (ok, out) = verify(&dir.join("o"));
+    assert!(ok, "{out}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("o/outdoor/summary.json")).unwrap())
+            .unwrap();
+    let listed = summary.as_array().unwrap();
+    assert_eq!(listed.len(), 1);
+    let csvs: Vec<String> = files_of(&dir.join("o/outdoor"))
+        .into_iter()
+        .filter(|f| f.ends_with(".csv"))
+        .collect();
+    assert_eq!(
+        csvs,
+        vec![format!("{}.csv", listed[0]["controller"].as_str().unwrap())]
+    );
+}
+
+#[test]
+fn a_run_into_a_compare_folder_removes_the_files_it_does_not_rewrite() {
+    // GIVEN the folder of `compare --controllers se3,vrf`, with its figures and index.html
+    let dir = temp("stale-files");
+    let o = quadnav(
+        &[
+            "compare",
+            "moving",
+            "--controllers",
+            "se3,vrf",
+            "--no-animation",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("o/moving/se3.csv").exists());
+    // and a temporary file an older, crashed quadnav left
+    std::fs::write(dir.join("o/moving/.vrf.csv.tmp-4242"), b"partial").unwrap();
+    // WHEN `run --controller vrf --no-report` writes into it
+    let o = quadnav(
+        &[
+            "run",
+            "moving",
+            "--controller",
+            "vrf",
+            "--no-report",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // THEN only this run's files are left, and the manifest lists exactly them
+    assert_eq!(
+        files_of(&dir.join("o/moving")),
+        ["plan.json", "scene.toml", "summary.json", "vrf.csv"]
+    );
+    assert_eq!(files_of(&dir.join("o")), ["manifest.json", "moving"]);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("o/manifest.json")).unwrap())
+            .unwrap();
+    let listed: Vec<&str> = m["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["path"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        listed,
+        [
+            "moving/plan.json",
+            "moving/scene.toml",
+            "moving/summary.json",
+            "moving/vrf.csv"
+        ]
+    );
+    let csv = std::fs::read(dir.join("o/moving/vrf.csv")).unwrap();
+    let e = &m["files"][3];
+    assert_eq!(e["bytes"].as_u64().unwrap(), csv.len() as u64);
+    assert_eq!(e["sha256"].as_str().unwrap().len(), 64);
+    assert!(verify(&dir.join("o")).0);
+}
+
+#[test]
+fn verify_reports_a_changed_missing_or_foreign_file() {
+    let dir = temp("verify");
+    let o = quadnav(
+        &[
+            "run",
+            "moving",
+            "--controller",
+            "vrf",
+            "--no-report",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // GIVEN one byte changed in a CSV WHEN verified THEN the file is named and the exit is 1
+    let csv = dir.join("o/moving/vrf.csv");
+    let mut bytes = std::fs::read(&csv).unwrap();
+    let last = bytes.len() - 2;
+    bytes[last] = if bytes[last] == b'1' { b'2' } else { b'1' };
+    std::fs::write(&csv, &bytes).unwrap();
+    let o = quadnav(&["verify", "o"], &dir);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("moving/vrf.csv: SHA-256"));
+    // GIVEN a removed file and a foreign one
+    std::fs::remove_file(dir.join("o/moving/plan.json")).unwrap();
+    std::fs::write(dir.join("o/notes.txt"), b"mine").unwrap();
+    let (ok, out) = verify(&dir.join("o"));
+    assert!(!ok);
+    assert!(out.contains("moving/plan.json: missing"), "{out}");
+    assert!(out.contains("notes.txt: not listed"), "{out}");
+    // AND a new run refuses the folder rather than delete the foreign file
+    let o = quadnav(
+        &[
+            "run",
+            "moving",
+            "--controller",
+            "vrf",
+            "--no-report",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("notes.txt"), "{}", stderr(&o));
+    assert!(dir.join("o/notes.txt").exists());
+}
+
+#[test]
+fn a_run_killed_early_leaves_a_visibly_incomplete_folder_the_next_run_replaces() {
+    // GIVEN a complete folder from a comparison with its report
+    let dir = temp("killed");
+    let o = quadnav(&["compare", "office", "--no-animation", "--out", "o"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(verify(&dir.join("o")).0);
+    // WHEN a second comparison into it is killed 0.2 s in
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadnav"))
+        // A large, dense animation keeps it busy for seconds.
+        .args([
+            "compare",
+            "office",
+            "--seed",
+            "2",
+            "--gif-fps",
+            "50",
+            "--gif-width",
+            "2000",
+            "--out",
+            "o",
+            "-q",
+        ])
+        .current_dir(&dir)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "killed");
+    // THEN the folder says it is incomplete
+    let (ok, out) = verify(&dir.join("o"));
+    assert!(!ok, "{out}");
+    assert!(out.contains("INCOMPLETE"), "{out}");
+    assert!(out.contains("stopped before finishing"), "{out}");
+    assert!(dir.join("o/.quadnav.lock").exists());
+    // AND the next run replaces what it left and the folder is complete again
+    let o = quadnav(
+        &[
+            "run",
+            "office",
+            "--controller",
+            "vrf",
+            "--no-report",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(verify(&dir.join("o")).0);
+    assert_eq!(
+        files_of(&dir.join("o/office")),
+        ["plan.json", "scene.toml", "summary.json", "vrf.csv"]
+    );
+    assert!(!dir.join("o/.quadnav.lock").exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_file_size_limit_is_an_error_naming_the_file_and_leaves_no_temporary_file() {
+    // GIVEN a file-size limit of 100 KiB (ulimit -f counts 512-byte blocks in sh)
+    let dir = temp("fsize");
+    let cmd = format!(
+        "ulimit -f 200; exec '{}' run office --controller vrf --no-report --out o",
+        env!("CARGO_BIN_EXE_quadnav")
+    );
+    // WHEN a run writes its 1.7 MB CSV
+    let o = Command::new("sh")
+        .args(["-c", &cmd])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    // THEN it fails with a clear error naming the file, not a signal
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("o/office/vrf.csv"), "{}", stderr(&o));
+    // AND no temporary file is left, and the folder is visibly incomplete
+    let left = files_of(&dir.join("o/office"));
+    assert!(left.iter().all(|f| !f.contains(".tmp")), "{left:?}");
+    assert!(!dir.join("o/manifest.json").exists());
+    assert!(!verify(&dir.join("o")).0);
+}
+
+#[test]
+fn duplicate_controllers_are_refused_and_nothing_is_written() {
+    let dir = temp("dup");
+    let o = quadnav(
+        &[
+            "compare",
+            "moving",
+            "--controllers",
+            "vrf,se3,vrf",
+            "--out",
+            "o",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`vrf` is given twice"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("o").exists());
+}
+
+// ---- messages -----------------------------------------------------------------------------
+
+#[test]
+fn seeds_beyond_the_largest_toml_integer_are_refused_clearly() {
+    let dir = temp("seed");
+    // GIVEN 2^63 WHEN given as --seed THEN clap refuses it with the allowed range
+    let o = quadnav(&["plan", "office", "--seed", "9223372036854775808"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("0..=9223372036854775807"),
+        "{}",
+        stderr(&o)
+    );
+    // GIVEN the largest seed WHEN trials would count past it THEN plan refuses before printing
+    let o = quadnav(
+        &[
+            "plan",
+            "office",
+            "--seed",
+            "9223372036854775807",
+            "--trials",
+            "2",
+            "--json",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    assert!(stderr(&o).contains("--trials"), "{}", stderr(&o));
+    // AND the largest seed itself plans and is printed as given
+    let o = quadnav(
+        &["plan", "office", "--seed", "9223372036854775807", "--json"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["seed"].as_u64(), Some(i64::MAX as u64));
+}
+
+#[test]
+fn plan_help_lists_exactly_the_keys_of_its_json_output() {
+    let dir = temp("plan-keys");
+    let help = String::from_utf8(quadnav(&["plan", "--help"], &dir).stdout).unwrap();
+    // The sentence of --json between "with the keys" and the closing parenthesis.
+    let flat = help.split_whitespace().collect::<Vec<_>>().join(" ");
+    let listed = flat
+        .split_once("with the keys ")
+        .and_then(|(_, r)| r.split_once(" (").map(|(k, _)| k))
+        .expect("plan --help lists the JSON keys");
+    let mut documented: Vec<String> = listed
+        .replace(" and ", ", ")
+        .split(", ")
+        .map(|k| k.trim().to_string())
+        .collect();
+    documented.sort();
+    // A successful trial and a failed one have the same keys.
+    for args in [
+        &["plan", "office", "--json"][..],
+        &[
+            "plan",
+            "office",
+            "--json",
+            "--set",
+            "planner.max_iterations=1",
+        ][..],
+    ] {
+        let o = quadnav(args, &dir);
+        let line = String::from_utf8(o.stdout).unwrap();
+        let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+        let mut keys: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+        keys.sort();
+        assert_eq!(keys, documented, "{args:?}");
+    }
+}
+
+#[test]
+fn a_failed_trial_reports_its_iterations_and_plan_exits_non_zero() {
+    let dir = temp("plan-fail");
+    let o = quadnav(
+        &[
+            "plan",
+            "office",
+            "--json",
+            "--set",
+            "planner.max_iterations=3",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["success"], false);
+    assert_eq!(v["iterations"], 3);
+    assert!(v["error"].as_str().unwrap().contains("no path"));
+}
+
+#[test]
+fn scene_check_validates_files_without_flying_and_names_each_bad_one() {
+    let dir = temp("check");
+    let office = String::from_utf8(quadnav(&["scene", "show", "office"], &dir).stdout).unwrap();
+    std::fs::write(dir.join("good.toml"), &office).unwrap();
+    std::fs::write(
+        dir.join("bad.toml"),
+        office.replace("duration = ", "duration = -"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("broken.toml"), "name = \"b\"\nstart = [0.0, 0.0\n").unwrap();
+    // GIVEN one good file WHEN checked THEN ok, exit 0, nothing written
+    let o = quadnav(&["scene", "check", "good.toml"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout), "good.toml: ok\n");
+    assert!(!dir.join("quadnav-out").exists());
+    // GIVEN good and bad files WHEN checked together THEN every bad file is named, exit 1
+    let o = quadnav(
+        &["scene", "check", "good.toml", "bad.toml", "broken.toml"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.contains("bad.toml: field `duration`"), "{err}");
+    assert!(err.contains("broken.toml"), "{err}");
+    assert!(err.contains("2 of 3"), "{err}");
+}
