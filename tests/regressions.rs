@@ -19,7 +19,7 @@ fn temp(name: &str) -> PathBuf {
 
 fn limits() -> Limits {
     Limits {
-        time: Duration::from_secs(60),
+        time: Duration::from_secs(20),
         ..Limits::default()
     }
 }
