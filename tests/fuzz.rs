@@ -1,4 +1,5 @@
-//! A seeded mutational fuzz of the built-in scenes: each case mutates a scene (see
+//! A seeded mutational fuzz of the built-in scenes and of generated ones (`quadnav generate
+//! mixed`, seeds 1..=12, every family): each case mutates a scene (see
 //! `support/mutate.rs`), then `quadnav run CASE.toml` loads it and, when it loads, plans and
 //! flies it, in a child process with a time, memory and file-size limit. Every case must end
 //! flown or refused with a message: no panic, no abort (a signal), no hang.
@@ -44,6 +45,18 @@ fn mutated_built_in_scenes_never_panic_abort_or_hang() {
     let work = std::env::temp_dir().join(format!("quadnav-fuzz-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&work);
     let keep = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("../fuzz-failures");
+    // The bases: the built-in scenes and generated scenes of every family.
+    let mut bases: Vec<(String, String)> = quadnav::scene::BUILTIN
+        .iter()
+        .map(|(n, t)| (n.to_string(), t.to_string()))
+        .collect();
+    let settings = quadnav::generate::Settings::default();
+    for g in 1..=12 {
+        let s = quadnav::generate::generate(quadnav::generate::Family::Mixed, &settings, g)
+            .expect("the default mixed family generates");
+        bases.push((format!("generated-{}-{g}", s.drawn.name()), s.text));
+    }
+    let bases = &bases;
     let next = AtomicU64::new(0);
     let tally = Mutex::new(Tally::default());
     let workers = std::thread::available_parallelism()
@@ -62,7 +75,7 @@ fn mutated_built_in_scenes_never_panic_abort_or_hang() {
                     if i >= cases {
                         break;
                     }
-                    run_case(i, seed, &dir, keep, limits, tally);
+                    run_case(i, seed, bases, &dir, keep, limits, tally);
                 }
             });
         }
@@ -93,14 +106,28 @@ fn mutated_built_in_scenes_never_panic_abort_or_hang() {
     }
 }
 
-fn run_case(i: u64, seed: u64, dir: &Path, keep: &Path, limits: Limits, tally: &Mutex<Tally>) {
-    let (name, base) = quadnav::scene::BUILTIN[(i % 3) as usize];
+fn run_case(
+    i: u64,
+    seed: u64,
+    bases: &[(String, String)],
+    dir: &Path,
+    keep: &Path,
+    limits: Limits,
+    tally: &Mutex<Tally>,
+) {
+    // Half the cases mutate a built-in scene, half a generated one.
+    let b = if i % 2 == 0 {
+        (i / 2 % 3) as usize
+    } else {
+        3 + (i / 2 % (bases.len() as u64 - 3)) as usize
+    };
+    let (name, base) = (&bases[b].0, &bases[b].1);
     let Some(case) = mutate::case(base, seed, i) else {
         return;
     };
     let file = dir.join("case.toml");
     std::fs::write(&file, &case.text).unwrap();
-    let controller = CONTROLLERS[(i / 3 % 5) as usize];
+    let controller = CONTROLLERS[(i / 7 % 5) as usize];
     let args = [
         "run",
         "case.toml",
