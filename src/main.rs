@@ -124,8 +124,8 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         trials: u64,
         /// Print one JSON object per trial, with the keys seed, success, time_s, length_m,
-        /// vertices, iterations and error (length_m and vertices are null and error says why
-        /// when a trial found no usable path).
+        /// vertices, iterations and error (length_m is null and error says why when a trial
+        /// found no usable path; error is null otherwise).
         #[arg(long)]
         json: bool,
         /// Draw the first trial's trees and path to FILE (.png or .svg).
