@@ -838,6 +838,28 @@ mod tests {
     }
 
     #[test]
+    fn a_folder_of_an_older_quadnav_without_manifest_is_replaced() {
+        // GIVEN what an older quadnav wrote: index.html and a scene folder, no manifest
+        let d = temp("legacy");
+        std::fs::create_dir_all(d.join("office")).unwrap();
+        for f in [
+            "index.html",
+            "office/se3.csv",
+            "office/summary.json",
+            "office/top_view.svg",
+        ] {
+            std::fs::write(d.join(f), b"old").unwrap();
+        }
+        // WHEN a run writes one file THEN everything older is gone
+        let run = RunFolder::acquire(&d).unwrap();
+        super::super::write_atomic(&d.join("moving/vrf.csv"), b"new").unwrap();
+        run.finish().unwrap();
+        assert!(!d.join("office").exists());
+        assert!(!d.join("index.html").exists());
+        assert!(verify(&d).unwrap().is_complete());
+    }
+
+    #[test]
     fn a_run_that_writes_nothing_leaves_the_folder_as_it_was() {
         let d = temp("nothing");
         let run = RunFolder::acquire(&d).unwrap();
