@@ -44,8 +44,13 @@ fn assert_refused(test: &str, scene: &str, controller: &str, sets: &[&str], name
     let (ending, err, took) = run_quadnav(&args, &dir, limits());
     match &ending {
         Ending::Refused(_) => {
+            // The message must name the field itself, not only echo the `--set` given.
+            let mut said = err.clone();
+            for s in sets {
+                said = said.replace(s, "--set …");
+            }
             for n in names {
-                assert!(err.contains(n), "{sets:?}: `{}` lacks `{n}`", err.trim());
+                assert!(said.contains(n), "{sets:?}: `{}` lacks `{n}`", err.trim());
             }
         }
         other => panic!(
