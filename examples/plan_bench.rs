@@ -6,7 +6,7 @@
 //!     [--fingerprint]
 //! ```
 //!
-//! Trial `k` plans with seed `S + k` (S defaults to the scene's `planner.seed`) using the scene's
+//! Trial `k` takes the world's known view afresh and plans with seed `S + k` (S defaults to the scene's `planner.seed`) using the scene's
 //! planner settings with the shortcut off; the shortcut is then run on the raw path with the same
 //! margin and resolution. Per-trial lines (unless `--quiet`) and `SUMMARY` lines with medians are
 //! printed in the same units as OMPL's harness (seconds, metres). Every path is re-checked at
@@ -85,7 +85,6 @@ fn main() -> Result<(), String> {
     }
     let file = file.ok_or("usage: plan_bench SCENE.toml [--trials N] [--seed S] [--quiet]")?;
     let s = scene::load(&file, &[]).map_err(|e| e.to_string())?;
-    let known = s.world.known();
     let mut cfg = s.planner.clone();
     cfg.shortcut = false;
     let base = seed.unwrap_or(cfg.seed);
@@ -97,7 +96,11 @@ fn main() -> Result<(), String> {
     }
     for k in 0..trials {
         cfg.seed = base.wrapping_add(k);
+        // The world view is taken per trial, as `quadnav plan` does: its set-up (and any index it
+        // builds while planning) is part of the planning time; the shortcut then reuses it, as
+        // `rrt_connect` does with the shortcut on.
         let t0 = Instant::now();
+        let known = s.world.known();
         let res = rrt_connect(&known, &s.bounds, s.start, s.goal, &cfg);
         let dt = t0.elapsed().as_secs_f64();
         let Ok(plan) = res else {
