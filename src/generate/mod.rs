@@ -690,7 +690,16 @@ pub fn spec_toml(spec: &SceneSpec) -> String {
             t.remove("disturbance");
         }
     }
-    toml::to_string(&v).expect("scene TOML serializes")
+    // Name and description first, for the reader; the rest in the serializer's order.
+    let mut head = String::new();
+    if let toml::Value::Table(t) = &mut v {
+        for key in ["name", "description"] {
+            if let Some(x) = t.remove(key) {
+                head.push_str(&format!("{key} = {x}\n"));
+            }
+        }
+    }
+    head + &toml::to_string(&v).expect("scene TOML serializes")
 }
 
 /// A spec with every default and placeholder required fields.
