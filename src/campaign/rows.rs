@@ -34,6 +34,10 @@ pub const COLUMNS: &[&str] = &[
     "time_outside_tube_s",
     "path_length_m",
     "flight_time_s",
+    "filter_active_s",
+    "filter_infeasible_steps",
+    "filter_fallback_steps",
+    "replans",
 ];
 
 /// The columns of `timings.csv`, in order (wall-clock, not reproducible).
@@ -106,6 +110,14 @@ pub struct Flown {
     pub path_length_m: f64,
     /// Time flown (s).
     pub flight_time_s: f64,
+    /// Time the safety filter changed the command (s; `+cbf` controllers).
+    pub filter_active_s: f64,
+    /// Control steps whose filter QP was infeasible.
+    pub filter_infeasible_steps: u64,
+    /// Control steps commanded by the filter's fallback.
+    pub filter_fallback_steps: u64,
+    /// Successful online replans.
+    pub replans: u64,
 }
 
 impl Flown {
@@ -136,6 +148,10 @@ impl Flown {
             time_outside_tube_s: s.time_outside_tube_s,
             path_length_m,
             flight_time_s: s.flight_time_s,
+            filter_active_s: s.filter_active_s,
+            filter_infeasible_steps: s.filter_infeasible_steps as u64,
+            filter_fallback_steps: s.filter_fallback_steps as u64,
+            replans: s.replans as u64,
         }
     }
 }
@@ -221,6 +237,10 @@ impl FlightRow {
                 num(x.time_outside_tube_s),
                 num(x.path_length_m),
                 num(x.flight_time_s),
+                num(x.filter_active_s),
+                x.filter_infeasible_steps.to_string(),
+                x.filter_fallback_steps.to_string(),
+                x.replans.to_string(),
             ]),
             None => f.extend(std::iter::repeat_n(String::new(), COLUMNS.len() - 9)),
         }
@@ -288,6 +308,10 @@ impl FlightRow {
                 time_outside_tube_s: real(24)?,
                 path_length_m: real(25)?,
                 flight_time_s: real(26)?,
+                filter_active_s: real(27)?,
+                filter_infeasible_steps: int(28)?,
+                filter_fallback_steps: int(29)?,
+                replans: int(30)?,
             })
         };
         Ok(FlightRow {
