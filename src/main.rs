@@ -229,8 +229,9 @@ enum SceneAction {
         /// Built-in scene name.
         name: String,
     },
-    /// Validate scene files without flying them: prints `FILE: ok` or every error found.
-    /// Exit status 0 when all are valid, 1 when one is not.
+    /// Validate scene files without flying them: prints `FILE: ok` or every error found (the
+    /// physical ranges and the default run budget included). Exit status 0 when all are
+    /// valid, 1 when one is not.
     Check {
         /// Scene files (or built-in names).
         #[arg(required = true, value_name = "FILE")]
@@ -540,16 +541,16 @@ fn verify(dir: &Path, quiet: bool) -> Result<(), Failure> {
 fn scene_check(files: &[String], set: &[String], quiet: bool) -> Result<(), Failure> {
     let mut bad = 0;
     for f in files {
-        match scene::load(f, set) {
-            Ok(_) => {
-                if !quiet {
-                    println!("{f}: ok");
-                }
+        let errors = scene::check_source(f, set);
+        if errors.is_empty() {
+            if !quiet {
+                println!("{f}: ok");
             }
-            Err(e) => {
-                bad += 1;
-                eprintln!("error: {e}");
-            }
+            continue;
+        }
+        bad += 1;
+        for e in &errors {
+            eprintln!("error: {e}");
         }
     }
     if bad > 0 {

@@ -649,11 +649,15 @@ fn scene_check_validates_files_without_flying_and_names_each_bad_one() {
     let dir = temp("check");
     let office = String::from_utf8(quadnav(&["scene", "show", "office"], &dir).stdout).unwrap();
     std::fs::write(dir.join("good.toml"), &office).unwrap();
-    std::fs::write(
-        dir.join("bad.toml"),
-        office.replace("duration = ", "duration = -"),
-    )
-    .unwrap();
+    // Two problems in one file: both are reported.
+    let bad = office
+        .replace("duration = ", "duration = -")
+        .replace("\nmargin = ", "\nmargin = -");
+    assert!(
+        bad.contains("margin = -"),
+        "the template has a planner margin"
+    );
+    std::fs::write(dir.join("bad.toml"), bad).unwrap();
     std::fs::write(dir.join("broken.toml"), "name = \"b\"\nstart = [0.0, 0.0\n").unwrap();
     // GIVEN one good file WHEN checked THEN ok, exit 0, nothing written
     let o = quadnav(&["scene", "check", "good.toml"], &dir);
@@ -668,6 +672,7 @@ fn scene_check_validates_files_without_flying_and_names_each_bad_one() {
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(err.contains("bad.toml: field `duration`"), "{err}");
+    assert!(err.contains("bad.toml: field `planner.margin`"), "{err}");
     assert!(err.contains("broken.toml"), "{err}");
     assert!(err.contains("2 of 3"), "{err}");
 }
