@@ -20,6 +20,7 @@ fn _quadnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<flight::PyPlan>()?;
     m.add_class::<flight::PyFlight>()?;
     m.add_class::<env::EnvCore>()?;
+    m.add_function(wrap_pyfunction!(env::observation_names, m)?)?;
     m.add_function(wrap_pyfunction!(scene::builtin_scenes, m)?)?;
     m.add_function(wrap_pyfunction!(flight::plan, m)?)?;
     m.add_function(wrap_pyfunction!(flight::fly, m)?)?;
