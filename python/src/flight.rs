@@ -13,6 +13,7 @@ use quadnav::math::Vec3;
 use quadnav::safety::check_conditions;
 use quadnav::scene::Scene;
 use quadnav::sim::Flight;
+use quadnav::world::Motion;
 use std::sync::Arc;
 
 /// An `N × 3` float64 array (m) of points, one copy.
@@ -277,7 +278,12 @@ pub fn prepared_for(
 fn with_plan(scene: &Scene, p: &Prepared) -> Prepared {
     let mut scene = scene.clone();
     scene.planner.seed = p.plan.seed;
-    scene.world.anchor_crossings(&p.reference);
+    // As `experiment::prepare` does: each crossing obstacle on the reference at its time.
+    for ob in &mut scene.world.obstacles {
+        if let Motion::Crossing { at_time, .. } = ob.motion {
+            ob.anchor_crossing(p.reference.sample(at_time).position);
+        }
+    }
     let d_s = p
         .reference
         .min_clearance(&scene.world.known(), scene.planner.resolution);
