@@ -16,8 +16,13 @@ Units are SI, the world frame is z up (see the repository's README).
 
 from __future__ import annotations
 
+import json
+import os
+import tempfile
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
 
 from ._quadnav import (
     CSV_COLUMNS,
@@ -30,13 +35,19 @@ from ._quadnav import (
     __version__,
     builtin_scenes,
     controller_names,
+    family_names,
     fly,
     plan,
 )
 from . import _quadnav
 
+#: The columns of a campaign's ``flights.csv`` and ``Campaign.table``, in order.
+CAMPAIGN_COLUMNS: List[str] = _quadnav.campaign_columns()
+
 __all__ = [
+    "CAMPAIGN_COLUMNS",
     "CSV_COLUMNS",
+    "Campaign",
     "Comparison",
     "Flight",
     "Plan",
@@ -48,6 +59,7 @@ __all__ = [
     "campaign",
     "compare",
     "controller_names",
+    "family_names",
     "fly",
     "plan",
     "__version__",
@@ -95,8 +107,101 @@ def compare(
     return Comparison(plan=p, flights={f.controller: f for f in flights})
 
 
-def campaign(*args, **kwargs):
-    """Runs a campaign of flights over scenes and seeds (needs quadnav's campaign module)."""
-    raise NotImplementedError(
-        "campaigns need quadnav's `campaign` module, which this build does not have"
-    )
+class Campaign:
+    """A finished campaign: the per-flight table and the statistics.
+
+    Attributes:
+        table: ``{column: numpy array}``, one entry per flight in scene order, with the columns
+            of ``flights.csv`` (``CAMPAIGN_COLUMNS``). Integers are int64/uint64 (``contacts``
+            and ``ground_contacts`` are -1 where the scene could not be planned), figures are
+            float64 (NaN where ``flights.csv`` has an empty field), ``reached_goal`` is bool,
+            text columns are numpy ``str`` arrays.
+        summary: ``campaign.json``: the definition and, per controller x sweep point x family,
+            the rates with their exact (Clopper-Pearson) 95 % intervals.
+        dir: the output folder, or ``None`` when the campaign ran in a temporary one.
+        wall_s: wall-clock time of the run (s); ``flights_per_s`` follows from it.
+        jobs: worker threads used.
+    """
+
+    def __init__(self, table, summary, dir, wall_s, flights, jobs):
+        self.table: Dict[str, np.ndarray] = table
+        self.summary: dict = summary
+        self.dir = dir
+        self.wall_s: float = wall_s
+        self.flights: int = flights
+        self.jobs: int = jobs
+
+    @property
+    def flights_per_s(self) -> float:
+        """Flights flown per second of wall-clock time."""
+        return self.flights / self.wall_s if self.wall_s > 0 else float("nan")
+
+    def __len__(self) -> int:
+        return len(next(iter(self.table.values()))) if self.table else 0
+
+    def to_pandas(self):
+        """The table as a ``pandas.DataFrame`` (needs pandas, which quadnav does not require)."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("Campaign.to_pandas needs pandas: pip install pandas") from e
+        return pd.DataFrame(self.table, columns=list(self.table))
+
+    def __repr__(self) -> str:
+        d = self.summary.get("definition", {})
+        return (f"Campaign(source={d.get('source')}, count={d.get('count')}, "
+                f"controllers={d.get('controllers')}, flights={len(self)})")
+
+
+def campaign(
+    family: Optional[str] = None,
+    *,
+    count: Optional[int] = None,
+    controllers: Sequence[str] = ("se3", "vrf"),
+    seed: int = 1,
+    set: Union[Mapping[str, Any], Sequence[str], None] = None,
+    sweep: Optional[Mapping[str, Sequence[Any]]] = None,
+    scenes: Union[str, "os.PathLike[str]", None] = None,
+    out: Union[str, "os.PathLike[str]", None] = None,
+    jobs: Optional[int] = None,
+) -> Campaign:
+    """Runs a seeded Monte Carlo campaign, as ``quadnav campaign`` does.
+
+    Args:
+        family: scene family (``forest``, ``corridor``, ``windows``, ``warehouse``, ``crossing``,
+            ``head_on``, ``gust``, ``mixed``; ``mixed`` when neither this nor ``scenes``).
+        count: number of scenes (required with a family).
+        controllers: controllers flown on every scene.
+        seed: campaign seed S: scene i is generated from (S, i).
+        set: family parameters (``{"forest.density": 0.3}``) and scene fields for every scene
+            (``{"control.vrf.k_r": 4}``), or the CLI's ``"KEY=VALUE"`` strings.
+        sweep: scene fields swept over values, ``{"control.vrf.k_m": [1, 2, 3]}``; several
+            sweeps fly the full grid.
+        scenes: scene files instead of a family (a folder, a file or a pattern).
+        out: output folder for ``flights.csv``, ``campaign.json``... (kept); a temporary folder,
+            removed afterwards, when ``None``.
+        jobs: worker threads (default: all cores); results do not depend on it.
+
+    Scenes run in parallel on the core's thread pool with the GIL released. The same arguments
+    give the same table, bit for bit. Raises ``ValueError`` for a bad argument (the CLI's
+    message) and ``QuadnavError`` when the run fails.
+    """
+    ctrls = [str(c) for c in controllers]
+    fam = None if family is None else str(family)
+    sc = None if scenes is None else os.fspath(scenes)
+
+    def go(folder: str) -> Campaign:
+        table, text, wall_s, flights, njobs = _quadnav.run_campaign(
+            folder, fam, sc, count, ctrls, int(seed), set, dict(sweep or {}), jobs
+        )
+        for k, v in table.items():
+            if isinstance(v, list):
+                table[k] = np.array(v, dtype=str)
+        return Campaign(table, json.loads(text), None, wall_s, flights, njobs)
+
+    if out is not None:
+        c = go(os.fspath(out))
+        c.dir = os.fspath(out)
+        return c
+    with tempfile.TemporaryDirectory(prefix="quadnav-campaign-") as tmp:
+        return go(os.path.join(tmp, "campaign"))

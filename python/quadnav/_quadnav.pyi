@@ -53,8 +53,10 @@ class Scene:
         """Parses scene TOML text; ``source`` names it in error messages."""
     @staticmethod
     def generate(family: str, seed: int, **params: Any) -> Scene:
-        """A scene of a generated family, seeded. Raises ``NotImplementedError`` when the
-        installed quadnav has no scene families."""
+        """The scene ``quadnav generate FAMILY --seed SEED`` writes: ``family`` one of
+        ``family_names()``, ``params`` the family's parameters by name (``density=0.3``) or
+        dotted (``**{"forest.density": 0.3}``). Raises ``ValueError`` for an unknown family or
+        parameter (the CLI's message), ``QuadnavError`` when no valid scene can be drawn."""
     def with_overrides(self, overrides: Overrides) -> Scene:
         """This scene with more overrides (same forms as ``load``)."""
     def with_seed(self, seed: int) -> Scene:
@@ -216,3 +218,24 @@ def compare_flights(
     plan: Optional[Plan] = None,
 ) -> Tuple[Plan, List[Flight]]:
     """The engine of ``quadnav.compare``: flights in parallel threads, in order."""
+
+def family_names() -> List[str]:
+    """The scene families of ``Scene.generate``: ``forest, corridor, windows, warehouse,
+    crossing, head_on, gust, mixed``."""
+
+def campaign_columns() -> List[str]:
+    """The columns of a campaign's ``flights.csv``, in order."""
+
+def run_campaign(
+    out: str,
+    family: Optional[str],
+    scenes: Optional[str],
+    count: Optional[int],
+    controllers: List[str],
+    seed: int,
+    set: Overrides,
+    sweep: Optional[Dict[str, Sequence[Any]]],
+    jobs: Optional[int],
+) -> Tuple[Dict[str, Any], str, float, int, int]:
+    """The engine of ``quadnav.campaign``: ``(table, campaign.json text, wall_s, flights,
+    jobs)``, text columns as lists."""

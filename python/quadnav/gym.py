@@ -34,7 +34,7 @@ eq. 5.14, m²), ``tracking_error`` (m), ``in_contact``, ``contacts`` (contact ep
 Scenes: a fixed scene (``scene="office"``, a path or a ``quadnav.Scene``), planned once with its
 seed, or re-planned every reset with a seed drawn from the environment's generator
 (``replan=True``), or drawn from a scene family every reset (``family="forest"``, with
-``family_params``) when the installed quadnav has scene families. ``reset(options={"scene": s})``
+``family_params``, the parameters of ``quadnav.Scene.generate``). ``reset(options={"scene": s})``
 flies a given scene for that episode.
 """
 

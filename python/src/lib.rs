@@ -6,6 +6,7 @@
 
 use pyo3::prelude::*;
 
+mod campaign;
 mod env;
 mod errors;
 mod flight;
@@ -26,6 +27,9 @@ fn _quadnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flight::fly, m)?)?;
     m.add_function(wrap_pyfunction!(flight::compare_flights, m)?)?;
     m.add_function(wrap_pyfunction!(flight::controller_names, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::run_campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::campaign_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::family_names, m)?)?;
     m.add("CSV_COLUMNS", log::column_names())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -1,9 +1,9 @@
 //! `quadnav.Scene`: a validated scene, loaded by built-in name or path with overrides.
 
-use crate::errors::{scene_error, value_error};
-use pyo3::exceptions::PyNotImplementedError;
+use crate::errors::{scene_error, value_error, QuadnavError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use quadnav::generate::{self, Family, GenerateError, Settings};
 use quadnav::scene::{self, Scene};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -140,6 +140,12 @@ pub fn builtin_scenes() -> Vec<&'static str> {
     scene::BUILTIN.iter().map(|(n, _)| *n).collect()
 }
 
+/// The scene family names (`Scene.generate`).
+#[pyfunction]
+pub fn family_names() -> Vec<&'static str> {
+    Family::ALL.iter().map(|f| f.name()).collect()
+}
+
 #[pymethods]
 impl PyScene {
     /// Loads a built-in scene (`"office"`, `"outdoor"`, `"moving"`) or a scene file, with
@@ -174,14 +180,39 @@ impl PyScene {
             .map_err(|e| scene_error(py, &e))
     }
 
-    /// Generates a scene of a family (`quadnav.Scene.generate("forest", seed=3, ...)`).
+    /// Generates a scene of a family (`forest`, `corridor`, `windows`, `warehouse`,
+    /// `crossing`, `head_on`, `gust`, `mixed`) from `seed`: the scene `quadnav generate FAMILY
+    /// --seed SEED --set FAMILY.PARAM=VALUE` writes. `params` are the family's parameters by
+    /// name (`density=0.3`), or dotted for another family (`**{"forest.density": 0.3}` with
+    /// `mixed`). Raises `ValueError` for an unknown family or parameter, `QuadnavError` when
+    /// no valid scene can be drawn.
     #[staticmethod]
     #[pyo3(signature = (family, seed, **params))]
-    fn generate(family: &str, seed: u64, params: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        let _ = (family, seed, params);
-        Err(PyNotImplementedError::new_err(
-            "scene families need quadnav's `generate` module, which this build does not have",
-        ))
+    fn generate(
+        py: Python<'_>,
+        family: &str,
+        seed: u64,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let fam: Family = family.parse().map_err(value_error)?;
+        let mut items = Vec::new();
+        if let Some(p) = params {
+            for item in override_strings(Some(p.as_any()))? {
+                if item.split_once('=').is_some_and(|(k, _)| k.contains('.')) {
+                    items.push(item);
+                } else {
+                    items.push(format!("{}.{item}", fam.name()));
+                }
+            }
+        }
+        let settings = Settings::parse(&items).map_err(value_error)?;
+        let generated = py
+            .detach(|| generate::generate(fam, &settings, seed))
+            .map_err(|e| match e {
+                GenerateError::Exhausted { .. } => QuadnavError::new_err(e.to_string()),
+                other => value_error(other),
+            })?;
+        Ok(PyScene::new(generated.scene))
     }
 
     /// A new scene with more overrides applied (same forms as `load`).

@@ -116,3 +116,18 @@ def test_contact_ends_the_episode_unless_configured_otherwise():
 def test_safety_filter_is_refused_without_the_filter():
     with pytest.raises(NotImplementedError):
         QuadnavEnv("office", safety_filter=True)
+
+
+def test_episodes_draw_scenes_from_a_family():
+    # GIVEN an environment over generated forests
+    env = QuadnavEnv(family="forest", family_params={"density": 0.2})
+    # WHEN reset with two seeds, and again with the first
+    env.reset(seed=1)
+    first = env.scene.to_toml()
+    env.reset(seed=2)
+    second = env.scene.to_toml()
+    env.reset(seed=1)
+    # THEN each seed draws its own scene, reproducibly
+    assert first != second and env.scene.to_toml() == first
+    assert env.scene.source.startswith("generated forest")
+    check_env(QuadnavEnv(family="forest"), skip_render_check=True)
