@@ -42,7 +42,7 @@ pub fn scene_error(py: Python<'_>, e: &CoreSceneError) -> PyErr {
     let (file, field) = match e {
         CoreSceneError::Invalid { file, field, .. } => (Some(file.clone()), Some(field.clone())),
         CoreSceneError::Io { file, .. } => (Some(file.clone()), None),
-        CoreSceneError::Unknown(_) => (None, None),
+        _ => (None, None),
     };
     let value = err.value(py);
     // Setting attributes on a fresh exception instance cannot fail in practice; if it did,
@@ -52,9 +52,13 @@ pub fn scene_error(py: Python<'_>, e: &CoreSceneError) -> PyErr {
     err
 }
 
-/// A planning failure as `quadnav.PlanError` with the CLI's message.
-pub fn plan_error(e: &PrepareError) -> PyErr {
-    PlanError::new_err(e.to_string())
+/// A preparation failure with the CLI's message: `quadnav.SceneError` for a scene that does
+/// not validate, `quadnav.PlanError` when planning or timing fails.
+pub fn plan_error(py: Python<'_>, e: &PrepareError) -> PyErr {
+    match e {
+        PrepareError::Invalid(s) => scene_error(py, s),
+        other => PlanError::new_err(other.to_string()),
+    }
 }
 
 /// A bad argument (e.g. an unknown controller name) as `ValueError` with the CLI's message.

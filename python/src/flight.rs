@@ -227,8 +227,8 @@ pub fn controller_names() -> Vec<&'static str> {
 #[pyfunction]
 #[pyo3(signature = (scene, seed = None))]
 pub fn plan(py: Python<'_>, scene: &PyScene, seed: Option<u64>) -> PyResult<PyPlan> {
-    let s = scene.seeded(py, seed)?;
-    let prepared = py.detach(|| prepare(s)).map_err(|e| plan_error(&e))?;
+    let s = scene.seeded(seed);
+    let prepared = py.detach(|| prepare(s)).map_err(|e| plan_error(py, &e))?;
     Ok(PyPlan {
         prepared: Arc::new(prepared),
     })
@@ -244,8 +244,8 @@ pub fn prepared_for(
 ) -> PyResult<Arc<Prepared>> {
     match plan {
         None => {
-            let s = scene.seeded(py, seed)?;
-            let p = py.detach(|| prepare(s)).map_err(|e| plan_error(&e))?;
+            let s = scene.seeded(seed);
+            let p = py.detach(|| prepare(s)).map_err(|e| plan_error(py, &e))?;
             Ok(Arc::new(p))
         }
         Some(pl) => {

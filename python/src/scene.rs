@@ -111,26 +111,21 @@ impl PyScene {
     }
 
     /// The scene with the planner seed set, as `--seed S` (`--set planner.seed=S`) does.
-    pub fn seeded(&self, py: Python<'_>, seed: Option<u64>) -> PyResult<Scene> {
-        match seed {
-            None => Ok((*self.inner).clone()),
-            Some(s) => self
-                .reparsed(&[format!("planner.seed={s}")])
-                .map_err(|e| scene_error(py, &e)),
+    pub fn seeded(&self, seed: Option<u64>) -> Scene {
+        let mut s = (*self.inner).clone();
+        if let Some(seed) = seed {
+            s.planner.seed = seed;
         }
+        s
     }
 
-    /// The scene's effective TOML with more overrides applied, parsed and validated again.
+    /// The scene's TOML ([`Scene::to_toml`]) with more overrides applied, parsed and
+    /// validated again; errors name this scene's source.
     fn reparsed(&self, overrides: &[String]) -> Result<Scene, scene::SceneError> {
-        let text = self.to_toml_text();
+        let text = self.inner.to_toml()?;
         let mut s = scene::parse(&text, &self.inner.source, overrides)?;
         s.source = self.inner.source.clone();
         Ok(s)
-    }
-
-    fn to_toml_text(&self) -> String {
-        // Serialising a table that was parsed from TOML cannot fail.
-        toml::to_string(&self.inner.table).unwrap_or_default()
     }
 }
 
@@ -224,14 +219,14 @@ impl PyScene {
     }
 
     /// A new scene with the planner seed `seed` (the command line's `--seed`).
-    fn with_seed(&self, py: Python<'_>, seed: u64) -> PyResult<Self> {
-        self.seeded(py, Some(seed)).map(PyScene::new)
+    fn with_seed(&self, seed: u64) -> Self {
+        PyScene::new(self.seeded(Some(seed)))
     }
 
     /// The scene as TOML text, after overrides: `Scene.from_toml(scene.to_toml())` gives the
     /// same scene, and the command line flies it as a file.
-    fn to_toml(&self) -> String {
-        self.to_toml_text()
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        self.inner.to_toml().map_err(|e| scene_error(py, &e))
     }
 
     /// Name (names the output folder).
