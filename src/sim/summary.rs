@@ -77,6 +77,16 @@ pub struct Summary {
     pub min_cbf_h: f64,
     /// Time spent outside the safe tube, h(z) < 0 (s).
     pub time_outside_tube_s: f64,
+    /// Radius of the safe tube for the body (m): `D_s − ρ`, ρ the half diagonal of the body box
+    /// (0.23 m by default). D_s is measured for the centre, so h ≥ 0 does not rule out a contact
+    /// of the body when ‖r_d − r‖ > D_s − ρ; inside this tube the body cannot touch a known
+    /// static obstacle. Negative when the reference passes closer than ρ to an obstacle.
+    pub d_s_body_m: f64,
+    /// Smallest body-tube CBF `h_b = (D_s − ρ)|D_s − ρ| − ‖r_d − r‖²` (m²): the CBF of (5.14)
+    /// with the tube shrunk by the body's half diagonal (negative throughout when D_s < ρ).
+    pub min_cbf_h_body: f64,
+    /// Time spent outside the body's safe tube, h_b < 0 (s).
+    pub time_outside_body_tube_s: f64,
     /// Time flown (s).
     pub flight_time_s: f64,
     /// Physics steps simulated.
@@ -140,6 +150,9 @@ impl Accumulator {
                 d_s_m: m.d_s,
                 min_cbf_h: f64::INFINITY,
                 time_outside_tube_s: 0.0,
+                d_s_body_m: m.d_s - m.vehicle.body_half().length(),
+                min_cbf_h_body: f64::INFINITY,
+                time_outside_body_tube_s: 0.0,
                 flight_time_s: 0.0,
                 physics_steps: 0,
                 diverged: false,
@@ -200,6 +213,11 @@ impl Accumulator {
         s.min_cbf_h = s.min_cbf_h.min(row.cbf_h);
         if row.cbf_h < 0.0 {
             s.time_outside_tube_s += dt;
+        }
+        let h_body = s.d_s_body_m * s.d_s_body_m.abs() - row.tracking_error * row.tracking_error;
+        s.min_cbf_h_body = s.min_cbf_h_body.min(h_body);
+        if h_body < 0.0 {
+            s.time_outside_body_tube_s += dt;
         }
         if row.cbf_active {
             s.filter_active_s += dt;
