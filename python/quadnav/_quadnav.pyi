@@ -153,8 +153,10 @@ class Flight:
         contact_obstacles, ground_contacts, ground_contact_time_s, min_eta_min_m,
         rms_tracking_error_m, max_tracking_error_m, peak_repulsive_force_n, peak_thrust_n,
         control_effort, torque_effort, reached_goal, time_to_goal_s, final_goal_distance_m,
-        d_s_m, min_cbf_h, time_outside_tube_s, flight_time_s, physics_steps, diverged,
-        divergence_reason, seed`` (non-finite numbers are ``None``)."""
+        d_s_m, min_cbf_h, time_outside_tube_s, d_s_body_m, min_cbf_h_body,
+        time_outside_body_tube_s, flight_time_s, physics_steps, diverged, divergence_reason,
+        seed, filter_active_s, filter_infeasible_steps, filter_fallback_steps, min_barrier,
+        replans, replan_events`` (non-finite numbers are ``None``)."""
     @property
     def controller(self) -> str: ...
     def __len__(self) -> int:
