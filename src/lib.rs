@@ -25,6 +25,9 @@
 //! assert!(se3.contacts > 0); // it grazes the door frames the reference wraps around
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! [`guide`] shows the library in use (dependency line, features, scenes built in code, your
+//! own controller, parallel seeds); [`prelude`] has the names a typical program needs.
 #![warn(missing_docs)]
 
 pub mod campaign;
@@ -43,3 +46,24 @@ pub mod scene;
 pub mod sim;
 pub mod vehicle;
 pub mod world;
+
+#[doc = include_str!("../docs/LIBRARY.md")]
+pub mod guide {}
+
+/// The names a typical program needs, in one `use quadnav::prelude::*;`: scenes (load, build,
+/// validate), planning and flying, your own controller, the flight and its summary.
+pub mod prelude {
+    pub use crate::control::{
+        check_input, Command, ControlConfig, ControlError, ControlInput, Controller, ControllerKind,
+    };
+    pub use crate::experiment::{prepare, PrepareError, Prepared};
+    pub use crate::math::{Quat, Vec3};
+    pub use crate::planning::{rrt_connect, Bounds, Plan, PlannerConfig, RefPoint, Reference};
+    pub use crate::scene::{self, Limits, Scene, SceneBuilder, SceneError};
+    pub use crate::sim::{
+        simulate, simulate_with, Disturbance, Flight, FlightOptions, LogRow, Mission, Outcome,
+        SimConfig, Summary,
+    };
+    pub use crate::vehicle::{State, VehicleParams};
+    pub use crate::world::{Motion, Obstacle, Primitive, World};
+}

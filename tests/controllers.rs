@@ -361,10 +361,8 @@ fn the_rotor_mixer_saturates_the_applied_input_to_the_rotor_limits() {
         max_rotor_thrust: 2.0,
         ..Default::default()
     };
-    let sim = SimConfig {
-        mixer: Some(mixer),
-        ..SimConfig::default()
-    };
+    let mut sim = SimConfig::default();
+    sim.mixer = Some(mixer);
     let mission = Mission {
         world: &world,
         reference: &reference,

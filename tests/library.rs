@@ -5,6 +5,8 @@ use quadnav::control::{
     check_input, Command, ControlError, ControlInput, Controller, ControllerKind,
 };
 use quadnav::experiment::{prepare, Prepared};
+#[cfg(feature = "serde")]
+use quadnav::scene::Scene;
 use quadnav::sim::FlightOptions;
 use quadnav::world::Motion;
 use quadnav::{math::Vec3, scene};
@@ -116,4 +118,27 @@ fn preparing_a_scene_anchors_each_crossing_obstacle_on_the_reference_at_its_time
     let target = Vec3::new(3.0, 4.0, 1.0);
     moved.anchor_crossing(target);
     assert!((moved.bound_center(at_time) - (target + offset)).length() < 1e-12);
+}
+
+#[cfg(feature = "serde")]
+#[test]
+fn with_the_serde_feature_flights_and_scenes_round_trip_through_a_serde_format() {
+    // GIVEN a flight of the moving scene and the scene itself
+    let p = prepared("moving", 2);
+    let flight = p.fly(ControllerKind::Vrf);
+    // WHEN written as TOML (a format whose parser reads every f64 back exactly) and read back
+    let back: quadnav::sim::Flight = toml::from_str(&toml::to_string(&flight).unwrap()).unwrap();
+    let scene = Scene::builtin("moving").unwrap();
+    let scene_back: Scene = toml::from_str(&toml::to_string(&scene).unwrap()).unwrap();
+    // THEN they are equal
+    assert_eq!(back.summary, flight.summary);
+    assert_eq!(back.log, flight.log);
+    assert_eq!(scene_back, scene);
+    // and an invalid scene is refused naming the field
+    let mut bad = serde_json::to_value(&scene).unwrap();
+    bad["vehicle"]["mass"] = serde_json::json!(-1.0);
+    let e = serde_json::from_value::<Scene>(bad)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("vehicle.mass"), "{e}");
 }

@@ -61,10 +61,11 @@ fn scenes_built_in_code_are_refused_with_the_loaders_field_names() {
     let c = Vec3::new(5.0, 1.0, 1.0);
     let mut low_mv = quadnav::control::ControlConfig::default();
     low_mv.impedance.virtual_mass = 0.3; // below the 0.5 kg vehicle
-    let rate = |physics, control| quadnav::sim::SimConfig {
-        physics_rate_hz: physics,
-        control_rate_hz: control,
-        ..Default::default()
+    let rate = |physics, control| {
+        let mut s = quadnav::sim::SimConfig::default();
+        s.physics_rate_hz = physics;
+        s.control_rate_hz = control;
+        s
     };
     let mut bad_motion = sphere(c, 0.3);
     bad_motion.motion = Motion::Waypoints {
@@ -466,10 +467,8 @@ fn random_scene(seed: u64) -> Scene {
         .name(format!("random-{seed}"))
         .seed(r.random_range(0..1000))
         .yaw_deg(r.random_range(-180.0..180.0));
-    let mut sim = quadnav::sim::SimConfig {
-        settle_time_s: 0.5,
-        ..Default::default()
-    };
+    let mut sim = quadnav::sim::SimConfig::default();
+    sim.settle_time_s = 0.5;
     sim.physics_rate_hz = wild(&mut r, 500.0);
     sim.control_rate_hz = wild(&mut r, 100.0);
     sim.sensing_range_m = wild(&mut r, 3.0);

@@ -25,6 +25,7 @@ fn att_kd() -> [f64; 3] {
 /// All controller parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct ControlConfig {
     /// Largest commanded tilt from vertical (deg), for every controller.
     pub max_tilt_deg: f64,
@@ -68,6 +69,7 @@ impl Default for ControlConfig {
 /// Attitude PD gains, eq. (3.6): `τ = k_p (φ_d − φ) + k_d (φ̇_d − φ̇)` per axis (roll, pitch, yaw).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct AttitudeGains {
     /// Proportional gains `[k_φp, k_θp, k_ψp]` (N·m/rad).
     pub kp: [f64; 3],
@@ -87,6 +89,7 @@ impl Default for AttitudeGains {
 /// Hierarchical PD position gains, eqs. (3.7)–(3.8), as accelerations per unit error.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct PdGains {
     /// `[k_xp, k_yp, k_zp]` (s⁻²).
     pub kp: [f64; 3],
@@ -106,6 +109,7 @@ impl Default for PdGains {
 /// SE(3) controller gains, eqs. (3.10)–(3.11).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct Se3Gains {
     /// Position gain k_p per axis (N/m).
     pub kp: [f64; 3],
@@ -159,6 +163,7 @@ pub enum Coupling {
 /// Impedance law parameters, eq. (5.9).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct ImpedanceGains {
     /// Virtual mass M_v (kg); the thesis form needs M_v > m.
     pub virtual_mass: f64,
@@ -190,6 +195,7 @@ fn default_min_distance() -> f64 {
 /// Standard repulsive force of `srf`, eq. (5.3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct SrfConfig {
     /// Gain k_r (N·m²).
     pub k_r: f64,
@@ -212,6 +218,7 @@ impl Default for SrfConfig {
 /// Velocity-scaled repulsive force of `vrf`, eqs. (5.6), (6.1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct VrfConfig {
     /// Gain k_r (N/m²).
     pub k_r: f64,
@@ -237,6 +244,7 @@ impl Default for VrfConfig {
 /// The constants of the sufficient safety conditions of §5.5.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
 pub struct SafetyParams {
     /// α1 of the exponential CBF (s⁻²), condition (5.18).
     pub alpha1: f64,

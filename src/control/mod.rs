@@ -70,6 +70,7 @@ pub struct Command {
 
 /// Why a controller refused to produce a command.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ControlError {
     /// An input (state, reference or sensed obstacle) had a NaN or infinite component.
     #[error("non-finite controller input: {0}")]
@@ -79,7 +80,37 @@ pub enum ControlError {
     NonFiniteCommand,
 }
 
-/// The contract every controller honours.
+/// The contract every controller honours: one [`Command`] per control instant from the
+/// [`ControlInput`], or an error (never a non-finite command).
+///
+/// # Example
+///
+/// A hover controller of one's own, flown on the office scene with
+/// [`crate::experiment::Prepared::fly_with`]:
+///
+/// ```
+/// use quadnav::control::{attitude::command_from_force, check_input};
+/// use quadnav::control::{Command, ControlConfig, ControlError, ControlInput, Controller};
+/// use quadnav::math::{Vec3, GRAVITY};
+///
+/// struct Hover(ControlConfig);
+///
+/// impl Controller for Hover {
+///     fn name(&self) -> &'static str { "hover" }
+///     fn update(&mut self, input: &ControlInput<'_>) -> Result<Command, ControlError> {
+///         check_input(input)?;
+///         let e = input.reference.position - input.state.position;
+///         let f_d = input.vehicle.mass * (6.25 * e - 5.0 * input.state.velocity + GRAVITY * Vec3::Z);
+///         command_from_force(f_d, Vec3::ZERO, input.state, 0.0, &self.0)
+///     }
+/// }
+///
+/// let p = quadnav::experiment::prepare(quadnav::scene::load("office", [])?)?;
+/// let flight = p.fly_with(&mut Hover(p.scene.control.clone()));
+/// assert_eq!(flight.summary.controller, "hover");
+/// assert!(flight.log.iter().all(|row| row.thrust.is_finite()));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub trait Controller: Send {
     /// The controller's name (`pd`, `se3`, `imp`, `srf`, `vrf`).
     fn name(&self) -> &'static str;

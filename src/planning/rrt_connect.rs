@@ -465,6 +465,31 @@ impl<C: ClearanceQuery + ?Sized> Ctx<'_, C> {
 /// * [`PlanError::InvalidStart`] / [`PlanError::InvalidGoal`] — clearance below `cfg.margin`;
 /// * [`PlanError::NoPath`] — no connection within `cfg.max_iterations` iterations;
 /// * [`PlanError::TimeLimit`] — no connection within `cfg.max_time_s` seconds.
+///
+/// # Example
+///
+/// Around a post, with a planner margin of 0.3 m:
+///
+/// ```
+/// use quadnav::math::Vec3;
+/// use quadnav::planning::{rrt_connect, Bounds, ClearanceQuery, PlannerConfig};
+///
+/// struct Post; // a vertical line at x = y = 2 with radius 0.5
+/// impl ClearanceQuery for Post {
+///     fn clearance(&self, p: Vec3) -> f64 {
+///         (p.truncate() - quadnav::math::glam::DVec2::splat(2.0)).length() - 0.5
+///     }
+/// }
+/// let bounds = Bounds::new(Vec3::ZERO, Vec3::new(4.0, 4.0, 2.0))?;
+/// let (start, goal) = (Vec3::new(0.5, 0.5, 1.0), Vec3::new(3.5, 3.5, 1.0));
+/// let cfg = PlannerConfig { seed: 7, ..PlannerConfig::default() };
+/// let plan = rrt_connect(&Post, &bounds, start, goal, &cfg)?;
+/// assert_eq!((plan.path[0], *plan.path.last().unwrap()), (start, goal));
+/// assert!(plan.path.windows(2).all(|w| {
+///     quadnav::planning::segment_valid(&Post, &bounds, w[0], w[1], cfg.margin, cfg.resolution)
+/// }));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn rrt_connect<C: ClearanceQuery + ?Sized>(
     world: &C,
     bounds: &Bounds,

@@ -66,6 +66,23 @@ pub enum ReferenceError {
 ///
 /// Built by [`Reference::constant_speed`]; sampled by [`Reference::sample`], which does not
 /// allocate and costs O(log n) in the number of waypoints.
+///
+/// # Example
+///
+/// ```
+/// use quadnav::math::Vec3;
+/// use quadnav::planning::Reference;
+///
+/// // An L-shaped 4 m path flown in 8 s: 0.5 m/s all along, held at the goal afterwards.
+/// let path = [Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0), Vec3::new(3.0, 1.0, 0.0)];
+/// let r = Reference::constant_speed(&path, 8.0, 0.0)?;
+/// assert!((r.speed() - 0.5).abs() < 1e-12);
+/// assert!((r.sample(2.0).position - Vec3::new(1.0, 0.0, 0.0)).length() < 1e-12);
+/// assert!((r.sample(7.0).position - Vec3::new(3.0, 0.5, 0.0)).length() < 1e-12);
+/// assert_eq!(r.sample(20.0).position, path[2]);
+/// assert_eq!(r.sample(20.0).velocity, Vec3::ZERO);
+/// # Ok::<(), quadnav::planning::ReferenceError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reference {
     /// Waypoints (m), consecutive duplicates removed; at least 2.

@@ -682,3 +682,31 @@ impl Scene {
             .map_err(|e| invalid(&self.source, "(toml)", e.to_string()))
     }
 }
+
+/// With the `serde` feature: a scene serializes as its TOML form ([`Scene::to_spec`]).
+#[cfg(feature = "serde")]
+impl serde::Serialize for Scene {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.to_spec().serialize(serializer)
+    }
+}
+
+/// With the `serde` feature: a scene deserializes from its TOML form and is validated
+/// ([`Scene::validate`], default limits); the error names the field.
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for Scene {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let spec = SceneSpec::deserialize(deserializer)?;
+        let file = "deserialized";
+        let mut ck = Checks::new(file);
+        let scene = from_spec(spec, file, toml::Table::new(), &mut ck);
+        if let Some(s) = &scene {
+            s.check_into(&mut ck);
+        }
+        match (scene, ck.into_errors().into_iter().next()) {
+            (Some(s), None) => Ok(s),
+            (_, Some(e)) => Err(serde::de::Error::custom(e)),
+            (None, None) => Err(serde::de::Error::custom("invalid scene")),
+        }
+    }
+}

@@ -36,6 +36,7 @@ pub fn external_force(disturbances: &[Disturbance], t: f64) -> Vec3 {
 
 /// Simulation settings.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct SimConfig {
     /// Physics (RK4) rate (Hz). Default 1000.
     pub physics_rate_hz: f64,
@@ -104,6 +105,8 @@ pub struct Mission<'a> {
 
 /// One logged instant (at the controller rate).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub struct LogRow {
     /// Time (s).
     pub t: f64,
@@ -203,6 +206,8 @@ impl ReferenceSource for FixedReference<'_> {
 
 /// A flown run: the log and its summary.
 #[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub struct Flight {
     /// One row per control step.
     pub log: Vec<LogRow>,

@@ -7,7 +7,9 @@ use serde::Serialize;
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum Outcome {
     /// Flew the whole time, no contact with an obstacle or the ground, ended at the goal.
     Completed,
@@ -33,6 +35,8 @@ impl Outcome {
 
 /// The figures of one run (the objects of `summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[non_exhaustive]
 pub struct Summary {
     /// Scene name.
     pub scene: String,
