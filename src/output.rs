@@ -45,12 +45,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     std::fs::rename(&tmp, path).map_err(err)
 }
 
-/// The log as CSV text with [`CSV_HEADER`]. Numbers use Rust's shortest round-trip format, so
-/// the same flight gives byte-identical text.
+/// The log as CSV text with [`CSV_HEADER`]. Numbers use Rust's shortest round-trip format
+/// (the text of `format!("{x}")`), so the same flight gives byte-identical text.
 pub fn log_csv(log: &[LogRow]) -> String {
     let mut s = String::with_capacity(64 + log.len() * 360);
     s.push_str(CSV_HEADER);
     s.push('\n');
+    let mut buf = ryu::Buffer::new();
     for r in log {
         let v = [
             r.t,
@@ -84,15 +85,214 @@ pub fn log_csv(log: &[LogRow]) -> String {
             r.external_force.z,
             r.ground_clearance,
         ];
-        for (i, x) in v.iter().enumerate() {
+        for (i, &x) in v.iter().enumerate() {
             if i > 0 {
                 s.push(',');
             }
-            let _ = write!(s, "{x}");
+            push_f64(&mut s, x, &mut buf);
         }
         s.push('\n');
     }
     s
+}
+
+/// Whether two shortest decimal texts of `x` could be equally close to it, where Ryu and the
+/// standard library round the tie differently (…138.25 → `.2` or `.3`). A tie needs the exact
+/// decimal expansion of `x = m 2^e` (m odd) to be one digit longer than the shortest text, so
+/// at most 18 significant digits: for e < 0 that expansion is the integer m 5^-e; integers below
+/// 2^53 print exactly and cannot tie; larger integers are left to the standard library too.
+fn may_tie(x: f64) -> bool {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (mut m, mut e) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), biased - 1075)
+    };
+    if m == 0 {
+        return false;
+    }
+    let tz = m.trailing_zeros();
+    m >>= tz;
+    e += tz as i32;
+    if e >= 0 {
+        return x.abs() >= 9_007_199_254_740_992.0;
+    }
+    let k = -e;
+    // m < 2^53 and 5^28 > 10^19: beyond k = 27 the expansion has more than 18 digits.
+    if k > 27 {
+        return false;
+    }
+    u128::from(m) * 5u128.pow(k as u32) < 10u128.pow(18)
+}
+
+/// Appends `x` as `format!("{x}")` would (shortest round-trip digits, plain decimal notation,
+/// no exponent, `-0`, `NaN`, `inf`), several times faster: the shortest digits come from Ryu
+/// (shortest, and closest to the exact value among the shortest, as the standard library's) and
+/// are laid out here.
+fn push_f64(s: &mut String, x: f64, buf: &mut ryu::Buffer) {
+    if !x.is_finite() || may_tie(x) {
+        let _ = write!(s, "{x}");
+        return;
+    }
+    if x == 0.0 {
+        s.push_str(if x.is_sign_negative() { "-0" } else { "0" });
+        return;
+    }
+    let text = buf.format_finite(x);
+    // Ryu writes plain decimals between 1e-5 and 1e16 the way the standard library does, but
+    // with a `.0` after integers; only exponent notation needs laying out.
+    if !text.contains('e') {
+        s.push_str(text.strip_suffix(".0").unwrap_or(text));
+        return;
+    }
+    let text = text.as_bytes();
+    // Parse `[-]mantissa[e[+-]exp]` into digits and a power of ten: x = ±digits × 10^pow.
+    let (negative, text) = match text.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, text),
+    };
+    let (mantissa, exp) = match text.iter().position(|&c| c == b'e' || c == b'E') {
+        Some(e) => (&text[..e], &text[e + 1..]),
+        None => (text, &[][..]),
+    };
+    let mut digits = [0u8; 32];
+    let mut n = 0;
+    let mut pow: i32 = 0;
+    let mut after_point = false;
+    for &c in mantissa {
+        match c {
+            b'.' => after_point = true,
+            b'0'..=b'9' => {
+                if n < digits.len() {
+                    digits[n] = c;
+                    n += 1;
+                }
+                if after_point {
+                    pow -= 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut e: i32 = 0;
+    let mut e_negative = false;
+    for &c in exp {
+        match c {
+            b'-' => e_negative = true,
+            b'0'..=b'9' => e = e * 10 + i32::from(c - b'0'),
+            _ => {}
+        }
+    }
+    pow += if e_negative { -e } else { e };
+    // Drop leading and trailing zeros of the digit string.
+    let mut lo = 0;
+    while lo < n && digits[lo] == b'0' {
+        lo += 1;
+    }
+    while n > lo && digits[n - 1] == b'0' {
+        n -= 1;
+        pow += 1;
+    }
+    let d = &digits[lo..n];
+    if negative {
+        s.push('-');
+    }
+    let len = d.len() as i32;
+    let point = len + pow; // digits before the decimal point
+                           // The digits are ASCII, so the conversions below cannot fail.
+    fn ascii(b: &[u8]) -> &str {
+        std::str::from_utf8(b).unwrap_or_default()
+    }
+    if point <= 0 {
+        s.push_str("0.");
+        for _ in 0..-point {
+            s.push('0');
+        }
+        s.push_str(ascii(d));
+    } else if point < len {
+        s.push_str(ascii(&d[..point as usize]));
+        s.push('.');
+        s.push_str(ascii(&d[point as usize..]));
+    } else {
+        s.push_str(ascii(d));
+        for _ in 0..point - len {
+            s.push('0');
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fast(x: f64) -> String {
+        let mut s = String::new();
+        push_f64(&mut s, x, &mut ryu::Buffer::new());
+        s
+    }
+
+    #[test]
+    fn given_edge_values_then_the_fast_number_text_is_the_standard_display_text() {
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            0.3,
+            1e-7,
+            1.5e-10,
+            123456789.0,
+            1e15,
+            1e16,
+            1e21,
+            1e22,
+            1.7976931348623157e308,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -2.2250738585072014e-308,
+            9007199254740993.0,
+            971904948923138.25,
+            0.125,
+            2.5,
+            0.000123,
+            100.0,
+            0.5,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            std::f64::consts::PI,
+            -1234.5678e-20,
+        ];
+        for x in values {
+            assert_eq!(fast(x), format!("{x}"), "{x:e}");
+        }
+    }
+
+    #[test]
+    fn given_a_million_seeded_random_bit_patterns_then_the_fast_text_is_the_display_text() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut s = String::new();
+        let mut buf = ryu::Buffer::new();
+        for k in 0..1_000_000u32 {
+            // Raw bit patterns (every exponent), values of flight-log magnitude, and short dyadic
+            // values (the ones that can tie).
+            let x = match k % 3 {
+                0 => f64::from_bits(rng.random::<u64>()),
+                1 => rng.random_range(-50.0..50.0),
+                _ => {
+                    let m = rng.random::<u64>() >> rng.random_range(0..64);
+                    m as f64 / f64::from(1u32 << rng.random_range(0..31))
+                }
+            };
+            s.clear();
+            push_f64(&mut s, x, &mut buf);
+            assert_eq!(s, format!("{x}"), "bits {:#x}", x.to_bits());
+        }
+    }
 }
 
 /// What `plan.json` holds: the plan, the reference and the safety checks of a scene.
