@@ -238,12 +238,22 @@ pub fn simulate_with(
         let t = k as f64 * dt_c;
         let r = reference.sample(t);
         let f_e = external_force(mission.disturbances, t);
-        let body = mission.world.query(
+        // With the log kept every row needs the exact η_min. Without it only the summary does,
+        // which changes only at a contact (η_min <= 0) or a new minimum: the exact body-box
+        // distance is skipped when its lower bound shows neither can happen (1 nm of slack for
+        // rounding), and the summary stays bit-identical.
+        let exact_below = if options.keep_log {
+            f64::INFINITY
+        } else {
+            acc.min_eta().max(0.0) + 1e-9
+        };
+        let body = mission.world.query_exact_below(
             state.position,
             state.attitude,
             half,
             t,
             sim.sensing_range_m,
+            exact_below,
             &mut sensed,
             &mut scratch,
         );

@@ -188,6 +188,11 @@ impl Accumulator {
         self.last_t = row.t;
     }
 
+    /// Smallest η_min (m) recorded so far (infinite before the first row).
+    pub(super) fn min_eta(&self) -> f64 {
+        self.s.min_eta_min_m
+    }
+
     pub(super) fn add_steps(&mut self, n: usize) {
         self.s.physics_steps += n;
     }

@@ -295,6 +295,29 @@ impl World {
         sensed: &mut Vec<SensedObstacle>,
         scratch: &mut Vec<(f64, usize, usize)>,
     ) -> BodyDistance {
+        self.query_exact_below(pos, rot, half, t, range, f64::INFINITY, sensed, scratch)
+    }
+
+    /// As [`World::query`], but η_min is computed exactly only where it is below `exact_below`
+    /// (m): the exact body-box distances stop at the first candidate whose lower bound (centre
+    /// distance minus the body's circumscribed radius) reaches `exact_below`. When the result is
+    /// below `exact_below` it is bit-identical to [`World::query`]'s; otherwise it is a lower
+    /// bound on η_min that is at least `exact_below`, with `obstacle` possibly `None`. The
+    /// sensed obstacles are the same. A summary-only flight passes the smallest η_min so far
+    /// (or 0 if larger), so that the exact query runs only when the step may be a contact or a
+    /// new minimum.
+    #[allow(clippy::too_many_arguments)]
+    pub fn query_exact_below(
+        &self,
+        pos: Vec3,
+        rot: Quat,
+        half: Vec3,
+        t: f64,
+        range: f64,
+        exact_below: f64,
+        sensed: &mut Vec<SensedObstacle>,
+        scratch: &mut Vec<(f64, usize, usize)>,
+    ) -> BodyDistance {
         sensed.clear();
         scratch.clear();
         let body_radius = half.length();
@@ -333,6 +356,15 @@ impl World {
         let mut exact = f64::INFINITY;
         for &(lower, i, j) in scratch.iter() {
             if lower >= exact {
+                break;
+            }
+            if lower >= exact_below {
+                // Every part not measured yet is at least `lower` away, and `lower < exact`: so
+                // η_min >= `lower` >= `exact_below`.
+                best = BodyDistance {
+                    distance: lower,
+                    obstacle: None,
+                };
                 break;
             }
             let ob = &self.obstacles[i];
