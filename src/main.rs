@@ -407,7 +407,12 @@ fn main() -> ExitCode {
             };
             let r = quadnav::campaign::run(&def, &opts).map_err(|e| e.to_string())?;
             campaign_outputs(&r.dir, &r.summary, no_report, quiet)?;
-            if !quiet {
+            if !quiet && r.already_complete {
+                println!(
+                    "the campaign in {} was already complete: nothing flown",
+                    r.dir.display()
+                );
+            } else if !quiet {
                 println!(
                     "{} flights in {:.1} s ({:.1} flights/s, {} jobs{})",
                     r.flights_run,

@@ -51,6 +51,8 @@ pub struct RunReport {
     pub wall_s: f64,
     /// Worker threads used.
     pub jobs: usize,
+    /// Whether the folder already held the finished campaign (nothing was flown).
+    pub already_complete: bool,
 }
 
 /// `definition.json`: what a folder holds.
@@ -375,7 +377,8 @@ pub fn run(def: &Definition, opts: &RunOptions) -> Result<RunReport, CampaignErr
     let per_scene = def.flights_per_scene() as u64;
     let mut resumed_at = hi;
     let mut flights_run = 0;
-    if !dir.join(FLIGHTS).exists() {
+    let already_complete = dir.join(FLIGHTS).exists();
+    if !already_complete {
         let next = recover(dir, def, lo)?;
         resumed_at = next;
         let pool = rayon::ThreadPoolBuilder::new()
@@ -436,6 +439,7 @@ pub fn run(def: &Definition, opts: &RunOptions) -> Result<RunReport, CampaignErr
         flights_run,
         wall_s,
         jobs,
+        already_complete,
     })
 }
 
