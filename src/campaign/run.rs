@@ -431,7 +431,10 @@ pub fn run(def: &Definition, opts: &RunOptions) -> Result<RunReport, CampaignErr
         "wall_s": wall_s,
         "flights_per_s": if wall_s > 0.0 { flights_run as f64 / wall_s } else { 0.0 },
     });
-    write(&dir.join("run.json"), &format!("{}\n", pretty(&run_json)))?;
+    if !already_complete {
+        // A re-run of a finished campaign keeps the run's own wall-clock record.
+        write(&dir.join("run.json"), &format!("{}\n", pretty(&run_json)))?;
+    }
     Ok(RunReport {
         dir: dir.clone(),
         summary,
