@@ -24,7 +24,8 @@ fn env_u64(name: &str, default: u64) -> u64 {
         .unwrap_or(default)
 }
 
-const CONTROLLERS: [&str; 5] = ["pd", "se3", "imp", "srf", "vrf"];
+/// Every controller, with and without the CBF safety filter.
+const CONTROLLERS: [&str; 7] = ["pd", "se3", "imp", "srf", "vrf", "se3+cbf", "vrf+cbf"];
 
 #[derive(Default)]
 struct Tally {
@@ -127,7 +128,7 @@ fn run_case(
     };
     let file = dir.join("case.toml");
     std::fs::write(&file, &case.text).unwrap();
-    let controller = CONTROLLERS[(i / 7 % 5) as usize];
+    let controller = CONTROLLERS[(i / 5 % 7) as usize];
     let args = [
         "run",
         "case.toml",
