@@ -15,7 +15,8 @@ __version__: str
 
 #: The CSV's column names, in order: ``t, ref_x, ref_y, ref_z, x, y, z, vx, vy, vz, roll,
 #: pitch, yaw, thrust, tau_x, tau_y, tau_z, fr_x, fr_y, fr_z, eta_min, tracking_error, cbf_h,
-#: wx, wy, wz, fe_x, fe_y, fe_z, ground_clearance`` (see the README's output contract).
+#: wx, wy, wz, fe_x, fe_y, fe_z, ground_clearance, cbf_active, cbf_slack, cbf_fallback,
+#: cbf_min_barrier`` (see the README's output contract; the flags are 0.0 / 1.0).
 CSV_COLUMNS: List[str]
 
 Overrides = Union[Mapping[str, Any], Sequence[str], None]
@@ -175,6 +176,7 @@ class EnvCore:
         w_contact: float,
         w_action: float,
         divergence_penalty: float,
+        safety_filter: bool = False,
     ) -> None: ...
     def set_plan(self, plan: Plan) -> None: ...
     @property
@@ -193,7 +195,7 @@ def builtin_scenes() -> List[str]:
     """``["office", "outdoor", "moving"]``."""
 
 def controller_names() -> List[str]:
-    """``["pd", "se3", "imp", "srf", "vrf"]``."""
+    """``["pd", "se3", "imp", "srf", "vrf", "pd+cbf", ..., "vrf+cbf"]``."""
 
 def observation_names(n_obstacles: int) -> List[str]:
     """The environment's observation entries for ``n_obstacles`` obstacle slots."""
@@ -208,7 +210,8 @@ def fly(
     seed: Optional[int] = None,
     plan: Optional[Plan] = None,
 ) -> Flight:
-    """Flies ``controller`` (``pd``, ``se3``, ``imp``, ``srf``, ``vrf``) on ``scene``: on
+    """Flies ``controller`` (``pd``, ``se3``, ``imp``, ``srf``, ``vrf``, each optionally
+    behind the CBF safety filter: ``vrf+cbf``, ...) on ``scene``: on
     ``plan``'s reference (with this scene's parameters) or on a fresh plan seeded from
     ``seed``. The GIL is released while flying. Raises ``ValueError`` for an unknown
     controller or a plan of another scene, ``PlanError`` when planning fails."""

@@ -10,8 +10,11 @@ Action (``Box(-1, 1, (3,), float32)``): the desired acceleration ``a = a_max * a
 weight. It becomes the desired force ``f_d = m (a + g e3)``, which quadnav's attitude layer
 (thesis eqs. 5.10–5.12 and the attitude PD 3.6, the one of the ``pd``/``imp``/``srf``/``vrf``
 controllers) turns into thrust and body torques, with the scene's tilt limit (40° by default)
-and thrust clamp. With ``safety_filter=True`` the action is filtered by quadnav's CBF safety
-filter before that (when the installed quadnav has one).
+and thrust clamp. With ``safety_filter=True`` the desired acceleration first goes through
+quadnav's CBF-QP safety filter (the one of the ``+cbf`` controllers, ``[control.cbf]`` of the
+scene: exponential barriers on the sensed obstacles within the actuation polytope, with its
+fallback), so a safe-RL comparison is one flag; the governor of ``+cbf`` flights is not used
+(the reference keeps its timing law).
 
 Observation (``Box(-inf, inf, (21 + 7 k,), float32)``, names in ``env.observation_names``):
 position r (m), reference minus position r_r − r (m), velocity (m/s), reference velocity
@@ -29,7 +32,10 @@ An episode terminates on a contact (``terminate_on_contact=True``, the default) 
 ``info``: ``t`` (s), ``eta_min`` (m, body box to the nearest obstacle), ``cbf_h`` (h(z) of
 eq. 5.14, m²), ``tracking_error`` (m), ``in_contact``, ``contacts`` (contact episodes so far),
 ``ground_contacts``, ``min_eta_min`` (m), ``ground_clearance`` (m), ``diverged`` (the reason or
-``None``).
+``None``); with the safety filter also ``cbf_active`` (the filter changed the action),
+``cbf_fallback`` and ``cbf_min_barrier`` (m, smallest barrier value; inf without rows).
+Observed obstacles follow the scene's ``[sensing]`` model (latency, noise); ``eta_min`` and
+contacts use the truth.
 
 Scenes: a fixed scene (``scene="office"``, a path or a ``quadnav.Scene``), planned once with its
 seed, or re-planned every reset with a seed drawn from the environment's generator
@@ -85,11 +91,6 @@ class QuadnavEnv(gymnasium.Env):
             raise ValueError("QuadnavEnv has no render modes (render_mode must be None)")
         if n_obstacles < 0:
             raise ValueError(f"n_obstacles must be >= 0, got {n_obstacles}")
-        if safety_filter:
-            raise NotImplementedError(
-                "safety_filter=True needs quadnav's CBF safety filter, which this build does "
-                "not have"
-            )
         self.render_mode = None
         self.family = family
         self.family_params = dict(family_params or {})
@@ -109,6 +110,7 @@ class QuadnavEnv(gymnasium.Env):
             float(w_contact),
             float(w_action),
             float(divergence_penalty),
+            bool(safety_filter),
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.observation_space = spaces.Box(

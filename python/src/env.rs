@@ -17,7 +17,9 @@ use quadnav::control::attitude::command_from_force;
 use quadnav::experiment::Prepared;
 use quadnav::math::{Vec3, E3, GRAVITY};
 use quadnav::planning::RefPoint;
-use quadnav::safety::cbf;
+use quadnav::safety::{
+    cbf, ActuationLimits, FilterReport, FilterState, SafetyFilter, SensedPrimitive, Sensor,
+};
 use quadnav::sim::external_force;
 use quadnav::vehicle::{rk4_step, Input, Mixer, State};
 use quadnav::world::{BodyDistance, SensedObstacle};
@@ -51,6 +53,7 @@ struct EnvConfig {
     w_contact: f64,
     w_action: f64,
     divergence_penalty: f64,
+    safety_filter: bool,
 }
 
 /// The Rust half of `quadnav.gym.QuadnavEnv` (use that class).
@@ -76,6 +79,18 @@ pub struct EnvCore {
     min_eta: f64,
     done: bool,
     obs: Vec<f32>,
+    /// The CBF-QP safety filter on the action (`safety_filter=True`) and what it senses.
+    filter: Option<EnvFilter>,
+    /// The scene's sensing model for the observed obstacles (`None`: exact).
+    sensor: Option<Sensor>,
+    last_filter: Option<FilterReport>,
+}
+
+/// The safety filter of `+cbf` controllers (`safety::filter`), acting on the action.
+struct EnvFilter {
+    filter: SafetyFilter,
+    sensor: Sensor,
+    primitives: Vec<SensedPrimitive>,
 }
 
 /// Height (m) of the lowest point of the body box above z = 0 (as `sim`).
@@ -110,6 +125,27 @@ fn divergence(s: &State, err: f64, sim: &quadnav::sim::SimConfig) -> Option<Stri
 }
 
 impl EnvCore {
+    /// The scene's sensing model and, with `safety_filter`, the safety filter, both fresh.
+    fn build_filter(&mut self) {
+        let s = &self.prepared.scene;
+        self.sensor =
+            (!s.sim.sensing.is_exact()).then(|| Sensor::new(s.sim.sensing.clone(), s.planner.seed));
+        self.filter = self.cfg.safety_filter.then(|| {
+            let limits = ActuationLimits {
+                mass: s.vehicle.mass,
+                min_thrust: s.control.min_thrust,
+                max_thrust: s.vehicle.max_thrust,
+                max_tilt: s.control.max_tilt_deg.to_radians(),
+            };
+            EnvFilter {
+                filter: SafetyFilter::new(&s.control.cbf, limits, s.vehicle.body_half()),
+                sensor: Sensor::new(s.sim.sensing.clone(), s.planner.seed)
+                    .with_lead(s.control.cbf.latency_compensation_s),
+                primitives: Vec::with_capacity(64),
+            }
+        });
+    }
+
     fn dt(&self) -> f64 {
         1.0 / self.prepared.scene.sim.control_rate_hz
     }
@@ -133,6 +169,17 @@ impl EnvCore {
             &mut self.sensed,
             &mut self.scratch,
         );
+        if let Some(sensor) = &self.sensor {
+            // What the controllers see under the scene's `[sensing]` latency and noise (as
+            // the closed loop); η_min and contacts above use the truth.
+            sensor.sense_obstacles(
+                &s.world,
+                self.state.position,
+                t,
+                s.sim.sensing_range_m,
+                &mut self.sensed,
+            );
+        }
         self.clearance = ground_clearance(&self.state, half);
         if self.clearance > 0.02 {
             self.airborne = true;
@@ -219,7 +266,7 @@ impl EnvCore {
 impl EnvCore {
     /// A core flying on `plan`'s reference with `plan`'s scene.
     #[new]
-    #[pyo3(signature = (plan, a_max, n_obstacles, terminate_on_contact, w_tracking, w_contact, w_action, divergence_penalty))]
+    #[pyo3(signature = (plan, a_max, n_obstacles, terminate_on_contact, w_tracking, w_contact, w_action, divergence_penalty, safety_filter = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plan: &PyPlan,
@@ -230,6 +277,7 @@ impl EnvCore {
         w_contact: f64,
         w_action: f64,
         divergence_penalty: f64,
+        safety_filter: bool,
     ) -> PyResult<Self> {
         if !(a_max.is_finite() && a_max > 0.0) {
             return Err(value_error(format!(
@@ -244,6 +292,7 @@ impl EnvCore {
             w_contact,
             w_action,
             divergence_penalty,
+            safety_filter,
         };
         let mut core = EnvCore {
             prepared: plan.prepared.clone(),
@@ -269,6 +318,9 @@ impl EnvCore {
             min_eta: f64::INFINITY,
             done: true,
             obs: Vec::new(),
+            filter: None,
+            sensor: None,
+            last_filter: None,
         };
         core.set_plan(plan);
         Ok(core)
@@ -286,6 +338,7 @@ impl EnvCore {
         self.n_ctrl =
             ((self.prepared.reference.duration() + s.sim.settle_time_s) / dt).round() as usize;
         self.done = true;
+        self.build_filter();
     }
 
     /// Length of the observation vector.
@@ -318,6 +371,9 @@ impl EnvCore {
         self.ground_contacts = 0;
         self.min_eta = f64::INFINITY;
         self.done = false;
+        self.last_filter = None;
+        // A fresh sensor and filter per episode (both may keep state between steps).
+        self.build_filter();
         self.sense();
         PyArray1::from_slice(py, &self.obs)
     }
@@ -334,6 +390,12 @@ impl EnvCore {
         d.set_item(intern!(py, "ground_contacts"), self.ground_contacts)?;
         d.set_item(intern!(py, "min_eta_min"), self.min_eta)?;
         d.set_item(intern!(py, "ground_clearance"), self.clearance)?;
+        if self.filter.is_some() {
+            let f = self.last_filter.unwrap_or_default();
+            d.set_item(intern!(py, "cbf_active"), f.active)?;
+            d.set_item(intern!(py, "cbf_fallback"), f.fallback)?;
+            d.set_item(intern!(py, "cbf_min_barrier"), f.min_barrier)?;
+        }
         Ok(d)
     }
 
@@ -368,8 +430,29 @@ impl EnvCore {
         let dt_p = dt_c / n_sub as f64;
         let half = vehicle.body_half();
         let yaw_d = p.reference.sample(t).yaw;
+        let mut a = self.cfg.a_max * act;
+        if let Some(ef) = &mut self.filter {
+            // The CBF-QP safety filter of `+cbf` controllers on the commanded acceleration.
+            ef.sensor.sense_primitives(
+                &s.world,
+                self.state.position,
+                t,
+                s.sim.sensing_range_m,
+                s.control.cbf.max_constraints,
+                &mut ef.primitives,
+            );
+            let fs = FilterState {
+                position: self.state.position,
+                velocity: self.state.velocity,
+                primitives: &ef.primitives,
+                external_acceleration: external_force(&s.disturbances, t) / vehicle.mass,
+            };
+            let (filtered, report) = ef.filter.filter(&fs, a);
+            a = filtered;
+            self.last_filter = Some(report);
+        }
         // f_d = m (a + g e3), through the attitude layer of eqs. (5.10)–(5.12) and (3.6).
-        let f_d = vehicle.mass * (self.cfg.a_max * act + GRAVITY * E3);
+        let f_d = vehicle.mass * (a + GRAVITY * E3);
         let mut diverged = None;
         match command_from_force(f_d, Vec3::ZERO, &self.state, yaw_d, &s.control) {
             Ok(cmd) => {

@@ -7,7 +7,7 @@ use crate::scene::PyScene;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadnav::control::ControllerKind;
+use quadnav::control::ControllerSpec;
 use quadnav::experiment::{prepare, Prepared};
 use quadnav::math::Vec3;
 use quadnav::safety::check_conditions;
@@ -211,15 +211,16 @@ impl PyFlight {
     }
 }
 
-/// Parses a controller name with the command line's message on error.
-pub fn controller_kind(name: &str) -> PyResult<ControllerKind> {
-    name.parse::<ControllerKind>().map_err(value_error)
+/// Parses a controller name (`vrf`, `vrf+cbf`, ...) with the command line's message on error.
+pub fn controller_spec(name: &str) -> PyResult<ControllerSpec> {
+    name.parse::<ControllerSpec>().map_err(value_error)
 }
 
-/// The controller names quadnav offers.
+/// The controller names quadnav offers: the five controllers, then each behind the CBF
+/// safety filter (`+cbf`).
 #[pyfunction]
 pub fn controller_names() -> Vec<&'static str> {
-    ControllerKind::ALL.iter().map(|k| k.name()).collect()
+    ControllerSpec::ALL.iter().map(|k| k.name()).collect()
 }
 
 /// Plans `scene` (RRT-Connect + timing law), seeded from `seed` (else the scene's
@@ -308,9 +309,9 @@ pub fn fly(
     seed: Option<u64>,
     plan: Option<&PyPlan>,
 ) -> PyResult<PyFlight> {
-    let kind = controller_kind(controller)?;
+    let spec = controller_spec(controller)?;
     let prepared = prepared_for(py, scene, seed, plan)?;
-    let flight = py.detach(|| prepared.fly(kind));
+    let flight = py.detach(|| prepared.fly(spec));
     PyFlight::new(py, flight)
 }
 
@@ -326,11 +327,11 @@ pub fn compare_flights(
     seed: Option<u64>,
     plan: Option<&PyPlan>,
 ) -> PyResult<(PyPlan, Vec<PyFlight>)> {
-    let kinds = match controllers {
+    let kinds: Vec<ControllerSpec> = match controllers {
         None => scene.inner.controllers.clone(),
         Some(names) => names
             .iter()
-            .map(|n| controller_kind(n))
+            .map(|n| controller_spec(n))
             .collect::<PyResult<Vec<_>>>()?,
     };
     let prepared = prepared_for(py, scene, seed, plan)?;
@@ -343,7 +344,7 @@ pub fn compare_flights(
 }
 
 /// Flies `kinds` on `prepared` on up to `available_parallelism` threads; results in order.
-fn fly_parallel(prepared: &Prepared, kinds: &[ControllerKind]) -> Vec<Flight> {
+fn fly_parallel(prepared: &Prepared, kinds: &[ControllerSpec]) -> Vec<Flight> {
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(kinds.len())

@@ -40,6 +40,10 @@ fn getter(name: &str) -> Option<Getter> {
         "fe_y" => |r| r.external_force.y,
         "fe_z" => |r| r.external_force.z,
         "ground_clearance" => |r| r.ground_clearance,
+        "cbf_active" => |r| f64::from(u8::from(r.cbf_active)),
+        "cbf_slack" => |r| r.cbf_slack,
+        "cbf_fallback" => |r| f64::from(u8::from(r.cbf_fallback)),
+        "cbf_min_barrier" => |r| r.cbf_min_barrier,
         _ => return None,
     })
 }

@@ -53,7 +53,7 @@ def test_an_unknown_scene_lists_the_built_ins(cli):
 
 
 def test_an_unknown_controller_lists_the_allowed_ones():
-    with pytest.raises(ValueError, match=r"unknown controller `lqr` \(allowed: pd, se3, imp, srf, vrf\)"):
+    with pytest.raises(ValueError, match=r"unknown controller `lqr` \(allowed: pd, se3, imp, srf, vrf"):
         quadnav.fly(quadnav.Scene.load("office"), controller="lqr")
     with pytest.raises(ValueError, match="lqr"):
         quadnav.compare(quadnav.Scene.load("office"), controllers=["vrf", "lqr"])

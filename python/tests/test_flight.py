@@ -30,7 +30,7 @@ def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
 def test_python_flight_equals_the_cli_csv_to_the_last_bit(cli, tmp_path):
     # GIVEN the office scene with an override and a planner seed, flown by the CLI
     run_cli(
-        cli, "compare", "office", "--controllers", "se3,vrf", "--seed", "2",
+        cli, "compare", "office", "--controllers", "se3,vrf,vrf+cbf", "--seed", "2",
         "--set", "control.vrf.k_r=4", "--out", str(tmp_path), "--no-report", "--quiet",
     )
     # WHEN the same scene is flown from Python
@@ -38,7 +38,7 @@ def test_python_flight_equals_the_cli_csv_to_the_last_bit(cli, tmp_path):
     plan = quadnav.plan(scene, seed=2)
     out = tmp_path / "office"
     summaries = json.loads((out / "summary.json").read_text())
-    for i, ctrl in enumerate(["se3", "vrf"]):
+    for i, ctrl in enumerate(["se3", "vrf", "vrf+cbf"]):
         flight = quadnav.fly(scene, controller=ctrl, plan=plan)
         header, cols = read_csv(out / f"{ctrl}.csv")
         # THEN every column has the CSV's name and the CSV's values, bit for bit

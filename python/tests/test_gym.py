@@ -113,9 +113,22 @@ def test_contact_ends_the_episode_unless_configured_otherwise():
         assert ended_on_contact == terminate
 
 
-def test_safety_filter_is_refused_without_the_filter():
-    with pytest.raises(NotImplementedError):
-        QuadnavEnv("office", safety_filter=True)
+def test_the_safety_filter_keeps_a_reckless_policy_off_the_obstacles():
+    # GIVEN full acceleration towards +x from under the office table (a contact without filter)
+    action = np.array([1.0, 0.0, 0.3], np.float32)
+    env = QuadnavEnv("office", safety_filter=True, terminate_on_contact=False)
+    env.reset(seed=0)
+    active = 0
+    # WHEN the same policy flies behind the CBF safety filter
+    for _ in range(600):
+        _, _, terminated, truncated, info = env.step(action)
+        active += info["cbf_active"]
+        if terminated or truncated:
+            break
+    # THEN the filter acted and the body never touched an obstacle
+    assert active > 0
+    assert info["contacts"] == 0 and info["min_eta_min"] > 0.0
+    check_env(QuadnavEnv("office", safety_filter=True), skip_render_check=True)
 
 
 def test_episodes_draw_scenes_from_a_family():

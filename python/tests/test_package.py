@@ -48,4 +48,6 @@ def test_csv_columns_are_the_output_contract():
     # the README's output contract, in order
     assert quadnav.CSV_COLUMNS[:4] == ["t", "ref_x", "ref_y", "ref_z"]
     assert quadnav.CSV_COLUMNS[20:23] == ["eta_min", "tracking_error", "cbf_h"]
-    assert quadnav.CSV_COLUMNS[-1] == "ground_clearance" and len(quadnav.CSV_COLUMNS) == 30
+    assert quadnav.CSV_COLUMNS[23:30] == ["wx", "wy", "wz", "fe_x", "fe_y", "fe_z",
+                                          "ground_clearance"]
+    assert len(set(quadnav.CSV_COLUMNS)) == len(quadnav.CSV_COLUMNS)

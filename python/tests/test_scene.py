@@ -39,5 +39,6 @@ def test_scene_facts():
     lo, hi = s.bounds
     assert all(l < h for l, h in zip(lo, hi))
     assert set(quadnav.builtin_scenes()) == {"office", "outdoor", "moving"}
-    assert quadnav.controller_names() == ["pd", "se3", "imp", "srf", "vrf"]
+    names = quadnav.controller_names()
+    assert names[:5] == ["pd", "se3", "imp", "srf", "vrf"] and "vrf+cbf" in names
     assert s.with_seed(9).seed == 9 and s.seed != 9
