@@ -112,8 +112,8 @@ class Campaign:
 
     Attributes:
         table: ``{column: numpy array}``, one entry per flight in scene order, with the columns
-            of ``flights.csv`` (``CAMPAIGN_COLUMNS``). Integers are int64/uint64 (``contacts``
-            and ``ground_contacts`` are -1 where the scene could not be planned), figures are
+            of ``flights.csv`` (``CAMPAIGN_COLUMNS``). Integers are uint64 (indices, seeds) or
+            int64 (counts: -1 where the scene could not be planned), figures are
             float64 (NaN where ``flights.csv`` has an empty field), ``reached_goal`` is bool,
             text columns are numpy ``str`` arrays.
         summary: ``campaign.json``: the definition and, per controller x sweep point x family,

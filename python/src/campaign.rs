@@ -59,6 +59,14 @@ fn cell(row: &FlightRow, name: &str) -> Option<Column> {
         "time_outside_tube_s" => num(|x| x.time_outside_tube_s),
         "path_length_m" => num(|x| x.path_length_m),
         "flight_time_s" => num(|x| x.flight_time_s),
+        "filter_active_s" => num(|x| x.filter_active_s),
+        "filter_infeasible_steps" => {
+            Column::I(vec![f.map_or(-1, |x| x.filter_infeasible_steps as i64)])
+        }
+        "filter_fallback_steps" => {
+            Column::I(vec![f.map_or(-1, |x| x.filter_fallback_steps as i64)])
+        }
+        "replans" => Column::I(vec![f.map_or(-1, |x| x.replans as i64)]),
         _ => return None,
     })
 }
