@@ -245,7 +245,7 @@ fn push_f64(s: &mut String, x: f64, buf: &mut ryu::Buffer) {
 }
 
 #[cfg(test)]
-mod tests {
+mod number_text_tests {
     use super::*;
 
     fn fast(x: f64) -> String {
