@@ -132,7 +132,12 @@ fn with_the_serde_feature_flights_and_scenes_round_trip_through_a_serde_format()
     let scene_back: Scene = toml::from_str(&toml::to_string(&scene).unwrap()).unwrap();
     // THEN they are equal
     assert_eq!(back.summary, flight.summary);
-    assert_eq!(back.log, flight.log);
+    // (rows may hold NaN for columns a controller does not use: compare their text)
+    assert_eq!(back.log.len(), flight.log.len());
+    assert_eq!(
+        toml::to_string(&back).unwrap(),
+        toml::to_string(&flight).unwrap()
+    );
     assert_eq!(scene_back, scene);
     // and an invalid scene is refused naming the field
     let mut bad = serde_json::to_value(&scene).unwrap();

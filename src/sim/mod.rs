@@ -191,6 +191,43 @@ pub struct ReplanRecord {
     pub error: Option<String>,
 }
 
+/// With the `serde` feature: reads a record back; `cause` must be one of the names the
+/// replanner writes (`blocked`, `held_back`).
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for ReplanRecord {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        struct Repr {
+            t: f64,
+            cause: String,
+            success: bool,
+            planning_ms: f64,
+            over_budget: bool,
+            length_m: f64,
+            error: Option<String>,
+        }
+        let r = Repr::deserialize(deserializer)?;
+        let cause = match r.cause.as_str() {
+            "blocked" => "blocked",
+            "held_back" => "held_back",
+            other => {
+                return Err(serde::de::Error::custom(format!(
+                    "`{other}` is not a replan cause (allowed: blocked, held_back)"
+                )))
+            }
+        };
+        Ok(ReplanRecord {
+            t: r.t,
+            cause,
+            success: r.success,
+            planning_ms: r.planning_ms,
+            over_budget: r.over_budget,
+            length_m: r.length_m,
+            error: r.error,
+        })
+    }
+}
+
 /// The offline reference as it is: its constant-speed timing law (5.1).
 #[derive(Clone, Copy, Debug)]
 pub struct FixedReference<'a>(pub &'a Reference);
