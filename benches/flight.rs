@@ -5,15 +5,13 @@
 //!
 //! `end_to_end/<scene>`: the se3 flight as `quadnav run` makes it — flight with its log, then
 //! the CSV text of the log — and the summary-only flight campaigns fly; `csv/<scene>`: the CSV
-//! text alone, against the standard library's number formatting it replaced.
+//! text alone (elements = log rows).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use quadnav::control::ControllerKind;
 use quadnav::experiment::prepare;
-use quadnav::output::{log_csv, CSV_HEADER};
+use quadnav::output::log_csv;
 use quadnav::scene;
-use quadnav::sim::LogRow;
-use std::fmt::Write as _;
 use std::hint::black_box;
 
 fn flights(c: &mut Criterion) {
@@ -30,61 +28,11 @@ fn flights(c: &mut Criterion) {
     }
 }
 
-/// The CSV text as `log_csv` made it before: `write!` of every number.
-fn log_csv_std(log: &[LogRow]) -> String {
-    let mut s = String::with_capacity(64 + log.len() * 360);
-    s.push_str(CSV_HEADER);
-    s.push('\n');
-    for r in log {
-        let v = [
-            r.t,
-            r.reference.x,
-            r.reference.y,
-            r.reference.z,
-            r.position.x,
-            r.position.y,
-            r.position.z,
-            r.velocity.x,
-            r.velocity.y,
-            r.velocity.z,
-            r.rpy.x,
-            r.rpy.y,
-            r.rpy.z,
-            r.thrust,
-            r.torque.x,
-            r.torque.y,
-            r.torque.z,
-            r.repulsive_force.x,
-            r.repulsive_force.y,
-            r.repulsive_force.z,
-            r.eta_min,
-            r.tracking_error,
-            r.cbf_h,
-            r.omega.x,
-            r.omega.y,
-            r.omega.z,
-            r.external_force.x,
-            r.external_force.y,
-            r.external_force.z,
-            r.ground_clearance,
-        ];
-        for (i, x) in v.iter().enumerate() {
-            if i > 0 {
-                s.push(',');
-            }
-            let _ = write!(s, "{x}");
-        }
-        s.push('\n');
-    }
-    s
-}
-
 fn end_to_end(c: &mut Criterion) {
     let kind = ControllerKind::Se3;
     for (name, _) in scene::BUILTIN {
         let prepared = prepare(scene::load(name, &[]).expect("built-in")).expect("plans");
         let flight = prepared.fly(kind);
-        assert_eq!(log_csv(&flight.log), log_csv_std(&flight.log));
         let steps = flight.summary.physics_steps as u64;
         let mut group = c.benchmark_group(format!("end_to_end/{name}"));
         group.sample_size(20);
@@ -99,8 +47,7 @@ fn end_to_end(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("csv/{name}"));
         group.sample_size(20);
         group.throughput(Throughput::Elements(flight.log.len() as u64));
-        group.bench_function("ryu", |b| b.iter(|| black_box(log_csv(&flight.log))));
-        group.bench_function("std", |b| b.iter(|| black_box(log_csv_std(&flight.log))));
+        group.bench_function("log_csv", |b| b.iter(|| black_box(log_csv(&flight.log))));
         group.finish();
     }
 }
