@@ -212,9 +212,11 @@ enum Command {
     },
     /// List the built-in scenes.
     Scenes,
-    /// Check a results folder against its manifest.json: every file's size and SHA-256, files
-    /// the manifest does not list, and runs that are writing or did not finish. Exit status 0
-    /// when the folder is complete, 1 when it is not.
+    /// Check a results folder against its manifest.json.
+    ///
+    /// Recomputes every file's size and SHA-256 and reports missing, changed and unlisted
+    /// files and runs that are writing or did not finish. Exit status 0 when the folder is
+    /// complete, 1 when it is not.
     Verify {
         /// The output folder (the `--out` of the run).
         dir: PathBuf,
@@ -233,9 +235,10 @@ enum SceneAction {
         /// Built-in scene name.
         name: String,
     },
-    /// Validate scene files without flying them: prints `FILE: ok` or every error found (the
-    /// physical ranges and the default run budget included). Exit status 0 when all are
-    /// valid, 1 when one is not.
+    /// Validate scene files without flying them.
+    ///
+    /// Prints `FILE: ok` or every error found (the physical ranges and the default run budget
+    /// included). Exit status 0 when all are valid, 1 when one is not.
     Check {
         /// Scene files (or built-in names).
         #[arg(required = true, value_name = "FILE")]
