@@ -147,3 +147,20 @@ fn with_the_serde_feature_flights_and_scenes_round_trip_through_a_serde_format()
         .to_string();
     assert!(e.contains("vehicle.mass"), "{e}");
 }
+
+#[test]
+fn the_public_types_a_parallel_program_shares_are_send_and_sync() {
+    // GIVEN the types a rayon program shares across threads THEN they are Send + Sync
+    // (checked at compile time; a KnownWorld view may be planned against from many threads).
+    fn both<T: Send + Sync>() {}
+    both::<quadnav::scene::Scene>();
+    both::<Prepared>();
+    both::<quadnav::world::World>();
+    both::<quadnav::world::KnownWorld<'static>>();
+    both::<quadnav::planning::Plan>();
+    both::<quadnav::planning::Reference>();
+    both::<quadnav::sim::Flight>();
+    both::<quadnav::sim::Summary>();
+    both::<quadnav::control::ControllerSpec>();
+    both::<quadnav::scene::SceneError>();
+}

@@ -11,7 +11,8 @@ pub mod shapes;
 pub use motion::Motion;
 pub use shapes::{box_sdf, Primitive, SignedDistance};
 
-use std::cell::{Cell, OnceCell};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::OnceLock;
 
 use crate::math::{Quat, Vec3};
 use crate::planning::ClearanceQuery;
@@ -402,8 +403,8 @@ impl World {
         KnownWorld {
             world: self,
             parts,
-            queries: Cell::new(0),
-            grid: OnceCell::new(),
+            queries: AtomicU32::new(0),
+            grid: OnceLock::new(),
         }
     }
 }
@@ -553,14 +554,27 @@ impl Grid {
 /// 0.5 m cells is built, each cell listing the parts whose box is within a reach of 0.5 m of
 /// it, and a query scans only its cell's list: when the best distance found there is at most
 /// the reach no other part can be nearer, otherwise (or outside the
-/// grid) it scans every part. Holds a borrow of the world; not `Sync` (the query count and the
-/// lazily built grid are per value).
-#[derive(Clone, Debug)]
+/// grid) it scans every part. Holds a borrow of the world; `Send + Sync` (the grid is built
+/// once, by whichever thread gets there first, and gives the same clearances as the scan).
+#[derive(Debug)]
 pub struct KnownWorld<'a> {
     world: &'a World,
     parts: Vec<KnownPart>,
-    queries: Cell<u32>,
-    grid: OnceCell<Option<Grid>>,
+    /// Queries so far (a heuristic for when the grid pays off: relaxed, races only move the
+    /// moment the grid is built, never a result).
+    queries: AtomicU32,
+    grid: OnceLock<Option<Grid>>,
+}
+
+impl Clone for KnownWorld<'_> {
+    fn clone(&self) -> Self {
+        KnownWorld {
+            world: self.world,
+            parts: self.parts.clone(),
+            queries: AtomicU32::new(self.queries.load(Ordering::Relaxed)),
+            grid: self.grid.clone(),
+        }
+    }
 }
 
 impl KnownWorld<'_> {
@@ -597,8 +611,8 @@ impl ClearanceQuery for KnownWorld<'_> {
         let grid = match self.grid.get() {
             Some(g) => g.as_ref(),
             None => {
-                let n = self.queries.get() + 1;
-                self.queries.set(n);
+                let n = self.queries.load(Ordering::Relaxed) + 1;
+                self.queries.store(n, Ordering::Relaxed);
                 if n >= GRID_AFTER_QUERIES {
                     self.grid.get_or_init(|| Grid::build(&self.parts)).as_ref()
                 } else {
