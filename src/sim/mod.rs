@@ -252,8 +252,8 @@ pub struct Flight {
     pub summary: Summary,
 }
 
-/// Height (m) of the lowest point of the body box above z = 0.
-fn ground_clearance(s: &State, half: Vec3) -> f64 {
+/// Height (m) of the lowest point of the body box (half extents `half`, m) above z = 0.
+pub fn ground_clearance(s: &State, half: Vec3) -> f64 {
     // Support of the box along −e3: Σ |R₃ⱼ| hⱼ.
     let r = s.rotation();
     let reach = r.x_axis.z.abs() * half.x + r.y_axis.z.abs() * half.y + r.z_axis.z.abs() * half.z;
@@ -489,7 +489,10 @@ pub fn simulate_source(
     Flight { log, summary }
 }
 
-fn divergence(s: &State, err: f64, sim: &SimConfig) -> Option<String> {
+/// Why a flight counts as diverged at state `s` with tracking error `err` (m), if it does: a
+/// non-finite state, `err` above `sim.divergence_distance_m`, a speed above
+/// `sim.max_speed_mps`, or the vehicle upside down. The closed loop stops there.
+pub fn divergence(s: &State, err: f64, sim: &SimConfig) -> Option<String> {
     if !s.is_finite() {
         return Some("state is not finite".into());
     }
