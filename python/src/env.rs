@@ -20,7 +20,7 @@ use quadnav::planning::RefPoint;
 use quadnav::safety::{
     cbf, ActuationLimits, FilterReport, FilterState, SafetyFilter, SensedPrimitive, Sensor,
 };
-use quadnav::sim::external_force;
+use quadnav::sim::{self, external_force};
 use quadnav::vehicle::{rk4_step, Input, Mixer, State};
 use quadnav::world::{BodyDistance, SensedObstacle};
 use std::sync::Arc;
@@ -93,37 +93,6 @@ struct EnvFilter {
     primitives: Vec<SensedPrimitive>,
 }
 
-/// Height (m) of the lowest point of the body box above z = 0 (as `sim`).
-fn ground_clearance(s: &State, half: Vec3) -> f64 {
-    let r = s.rotation();
-    let reach = r.x_axis.z.abs() * half.x + r.y_axis.z.abs() * half.y + r.z_axis.z.abs() * half.z;
-    s.position.z - reach
-}
-
-/// The divergence checks of `sim::simulate`.
-fn divergence(s: &State, err: f64, sim: &quadnav::sim::SimConfig) -> Option<String> {
-    if !s.is_finite() {
-        return Some("state is not finite".into());
-    }
-    if err > sim.divergence_distance_m {
-        return Some(format!(
-            "tracking error {err:.2} m above {:.2} m",
-            sim.divergence_distance_m
-        ));
-    }
-    let speed = s.velocity.length();
-    if speed > sim.max_speed_mps {
-        return Some(format!(
-            "speed {speed:.1} m/s above {:.1} m/s",
-            sim.max_speed_mps
-        ));
-    }
-    if (s.attitude * E3).z < 0.0 {
-        return Some("vehicle turned upside down".into());
-    }
-    None
-}
-
 impl EnvCore {
     /// The scene's sensing model and, with `safety_filter`, the safety filter, both fresh.
     fn build_filter(&mut self) {
@@ -180,7 +149,7 @@ impl EnvCore {
                 &mut self.sensed,
             );
         }
-        self.clearance = ground_clearance(&self.state, half);
+        self.clearance = sim::ground_clearance(&self.state, half);
         if self.clearance > 0.02 {
             self.airborne = true;
         }
@@ -467,7 +436,7 @@ impl EnvCore {
                     let tp = t + j as f64 * dt_p;
                     let f = external_force(&s.disturbances, tp);
                     self.state = rk4_step(vehicle, &self.state, &u, f, Vec3::ZERO, dt_p);
-                    let c = ground_clearance(&self.state, half);
+                    let c = sim::ground_clearance(&self.state, half);
                     if c < 0.0 {
                         self.state.position.z -= c;
                         if self.state.velocity.z < 0.0 {
@@ -483,7 +452,7 @@ impl EnvCore {
             self.sense();
         }
         if diverged.is_none() {
-            diverged = divergence(&self.state, self.tracking_error, &s.sim);
+            diverged = sim::divergence(&self.state, self.tracking_error, &s.sim);
         }
         let contact = self.body.distance <= 0.0;
         let mut reward =
