@@ -586,3 +586,22 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_huge_or_tiny_value_is_quoted_in_exponent_form_not_in_hundreds_of_digits() {
+    // GIVEN a mass of 1e308 kg and a body size of 5e-324 m
+    for (set, shown) in [
+        ("vehicle.mass=1e308", "got 1e308"),
+        (
+            "vehicle.body_size=[5e-324, 0.3, 0.04]",
+            "got [5e-324, 0.3, 0.04]",
+        ),
+    ] {
+        // WHEN the scene is loaded THEN the error quotes the value as it was written
+        let e = quadnav::scene::load("office", [set])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(shown), "{e}");
+        assert!(e.len() < 300, "{e}");
+    }
+}

@@ -239,9 +239,23 @@ fn sp(unit: &str) -> String {
 
 fn show(v: &[f64]) -> String {
     if v.len() == 1 {
-        format!("{}", v[0])
+        num(v[0])
     } else {
-        format!("{v:?}")
+        format!(
+            "[{}]",
+            v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+        )
+    }
+}
+
+/// A number as a user would write it: plain for ordinary magnitudes, in exponent form
+/// (`1e308`, `5e-324`) for very large or very small ones, so an error never prints 300 digits.
+fn num(x: f64) -> String {
+    let a = x.abs();
+    if x.is_finite() && a != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
     }
 }
 
