@@ -598,7 +598,10 @@ fn a_huge_or_tiny_value_is_quoted_in_exponent_form_not_in_hundreds_of_digits() {
         ),
     ] {
         // WHEN the scene is loaded THEN the error quotes the value as it was written
-        let e = quadnav::scene::load("office", [set])
+        // (parsed from the built-in text: another test of this file changes the working folder
+        // and puts a file `office` there for a moment)
+        let text = scene::builtin_text("office").unwrap();
+        let e = scene::parse(text, "built-in office", [set])
             .unwrap_err()
             .to_string();
         assert!(e.contains(shown), "{e}");
