@@ -369,8 +369,13 @@ fn check_lists_every_problem_not_only_the_first() {
         vec!["sim.goal_tolerance_m", "vehicle.mass", "control.vrf.k_r"]
     );
     assert!(scene::check(&text, "office.toml", []).is_empty());
+    let _cwd = CWD.lock().unwrap_or_else(|e| e.into_inner());
     assert!(scene::check_source("office", []).is_empty());
 }
+
+/// Held by the tests that resolve a bare scene name against the working folder, which
+/// `a_file_named_like_a_built_in_is_not_silently_ignored` changes for a moment.
+static CWD: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 #[test]
 fn a_file_named_like_a_built_in_is_not_silently_ignored() {
@@ -378,6 +383,7 @@ fn a_file_named_like_a_built_in_is_not_silently_ignored() {
     let dir = std::env::temp_dir().join(format!("quadnav-ambiguous-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("office"), scene::builtin_text("outdoor").unwrap()).unwrap();
+    let _cwd = CWD.lock().unwrap_or_else(|e| e.into_inner());
     let here = std::env::current_dir().unwrap();
     // WHEN the bare name is used from that folder, THEN it is refused as ambiguous; a path
     // with a slash is the file
