@@ -5,7 +5,6 @@
 use crate::experiment::Prepared;
 use crate::sim::{Flight, LogRow, Summary};
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -65,10 +64,10 @@ impl Drop for TempFile {
 /// The log as CSV text with [`CSV_HEADER`]. Numbers use Rust's shortest round-trip format
 /// (the text of `format!("{x}")`), so the same flight gives byte-identical text.
 pub fn log_csv(log: &[LogRow]) -> String {
-    let mut s = String::with_capacity(64 + log.len() * 360);
-    s.push_str(CSV_HEADER);
-    s.push('\n');
-    let mut buf = ryu::Buffer::new();
+    let mut s: Vec<u8> = Vec::with_capacity(64 + log.len() * 360);
+    s.extend_from_slice(CSV_HEADER.as_bytes());
+    s.push(b'\n');
+    let mut buf = zmij::Buffer::new();
     for r in log {
         let v = [
             r.t,
@@ -108,17 +107,18 @@ pub fn log_csv(log: &[LogRow]) -> String {
         ];
         for (i, &x) in v.iter().enumerate() {
             if i > 0 {
-                s.push(',');
+                s.push(b',');
             }
             push_f64(&mut s, x, &mut buf);
         }
-        s.push('\n');
+        s.push(b'\n');
     }
-    s
+    // Every byte written is ASCII: the header, digits, signs, points, commas and newlines.
+    String::from_utf8(s).unwrap_or_default()
 }
 
-/// Whether two shortest decimal texts of `x` could be equally close to it, where Ryu and the
-/// standard library round the tie differently (…138.25 → `.2` or `.3`). A tie needs the exact
+/// Whether two shortest decimal texts of `x` could be equally close to it, where zmij and the
+/// standard library may round the tie differently (…138.25 → `.2` or `.3`). A tie needs the exact
 /// decimal expansion of `x = m 2^e` (m odd) to be one digit longer than the shortest text, so
 /// at most 18 significant digits: for e < 0 that expansion is the integer m 5^-e; integers below
 /// 2^53 print exactly and cannot tie; larger integers are left to the standard library too.
@@ -149,34 +149,48 @@ fn may_tie(x: f64) -> bool {
 }
 
 /// Appends `x` as `format!("{x}")` would (shortest round-trip digits, plain decimal notation,
-/// no exponent, `-0`, `NaN`, `inf`), several times faster: the shortest digits come from Ryu
-/// (shortest, and closest to the exact value among the shortest, as the standard library's) and
-/// are laid out here.
-fn push_f64(s: &mut String, x: f64, buf: &mut ryu::Buffer) {
-    if !x.is_finite() || may_tie(x) {
-        let _ = write!(s, "{x}");
+/// no exponent, `-0`, `NaN`, `inf`), several times faster: the shortest digits come from zmij
+/// (shortest, and closest to the exact value among the shortest, as the standard library's;
+/// about twice as fast as Ryu here) and are laid out here. Values whose shortest texts can tie
+/// ([`may_tie`]) go to the standard library, whose tie rule zmij does not share.
+fn push_f64(s: &mut Vec<u8>, x: f64, buf: &mut zmij::Buffer) {
+    if !x.is_finite() {
+        s.extend_from_slice(if x.is_nan() {
+            b"NaN"
+        } else if x > 0.0 {
+            b"inf"
+        } else {
+            b"-inf"
+        });
+        return;
+    }
+    if may_tie(x) {
+        let _ = std::io::Write::write_fmt(s, format_args!("{x}"));
         return;
     }
     if x == 0.0 {
-        s.push_str(if x.is_sign_negative() { "-0" } else { "0" });
+        s.extend_from_slice(if x.is_sign_negative() { b"-0" } else { b"0" });
         return;
     }
-    let text = buf.format_finite(x);
-    // Ryu writes plain decimals between 1e-5 and 1e16 the way the standard library does, but
-    // with a `.0` after integers; only exponent notation needs laying out.
-    if !text.contains('e') {
-        s.push_str(text.strip_suffix(".0").unwrap_or(text));
+    let text = buf.format_finite(x).as_bytes();
+    // zmij writes plain decimals between 1e-5 and 1e16 the way the standard library does, but
+    // with a `.0` after integers; only exponent notation (`1e+16`, `1e-7`, at most `e-324`, so
+    // within the last five bytes) needs laying out.
+    let Some(e_at) = text
+        .iter()
+        .rev()
+        .take(5)
+        .position(|&c| c == b'e')
+        .map(|k| text.len() - 1 - k)
+    else {
+        s.extend_from_slice(text.strip_suffix(b".0").unwrap_or(text));
         return;
-    }
-    let text = text.as_bytes();
-    // Parse `[-]mantissa[e[+-]exp]` into digits and a power of ten: x = ±digits × 10^pow.
-    let (negative, text) = match text.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        _ => (false, text),
     };
-    let (mantissa, exp) = match text.iter().position(|&c| c == b'e' || c == b'E') {
-        Some(e) => (&text[..e], &text[e + 1..]),
-        None => (text, &[][..]),
+    // Parse `[-]mantissa e [+-]exp` into digits and a power of ten: x = ±digits × 10^pow.
+    let (mantissa, exp) = (&text[..e_at], &text[e_at + 1..]);
+    let (negative, mantissa) = match mantissa.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, mantissa),
     };
     let mut digits = [0u8; 32];
     let mut n = 0;
@@ -218,29 +232,21 @@ fn push_f64(s: &mut String, x: f64, buf: &mut ryu::Buffer) {
     }
     let d = &digits[lo..n];
     if negative {
-        s.push('-');
+        s.push(b'-');
     }
     let len = d.len() as i32;
     let point = len + pow; // digits before the decimal point
-                           // The digits are ASCII, so the conversions below cannot fail.
-    fn ascii(b: &[u8]) -> &str {
-        std::str::from_utf8(b).unwrap_or_default()
-    }
     if point <= 0 {
-        s.push_str("0.");
-        for _ in 0..-point {
-            s.push('0');
-        }
-        s.push_str(ascii(d));
+        s.extend_from_slice(b"0.");
+        s.resize(s.len() + (-point) as usize, b'0');
+        s.extend_from_slice(d);
     } else if point < len {
-        s.push_str(ascii(&d[..point as usize]));
-        s.push('.');
-        s.push_str(ascii(&d[point as usize..]));
+        s.extend_from_slice(&d[..point as usize]);
+        s.push(b'.');
+        s.extend_from_slice(&d[point as usize..]);
     } else {
-        s.push_str(ascii(d));
-        for _ in 0..point - len {
-            s.push('0');
-        }
+        s.extend_from_slice(d);
+        s.resize(s.len() + (point - len) as usize, b'0');
     }
 }
 
@@ -249,9 +255,9 @@ mod number_text_tests {
     use super::*;
 
     fn fast(x: f64) -> String {
-        let mut s = String::new();
-        push_f64(&mut s, x, &mut ryu::Buffer::new());
-        s
+        let mut s = Vec::new();
+        push_f64(&mut s, x, &mut zmij::Buffer::new());
+        String::from_utf8(s).expect("ASCII")
     }
 
     #[test]
@@ -296,8 +302,8 @@ mod number_text_tests {
     fn given_a_million_seeded_random_bit_patterns_then_the_fast_text_is_the_display_text() {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut s = String::new();
-        let mut buf = ryu::Buffer::new();
+        let mut s = Vec::new();
+        let mut buf = zmij::Buffer::new();
         for k in 0..1_000_000u32 {
             // Raw bit patterns (every exponent), values of flight-log magnitude, and short dyadic
             // values (the ones that can tie).
@@ -311,7 +317,7 @@ mod number_text_tests {
             };
             s.clear();
             push_f64(&mut s, x, &mut buf);
-            assert_eq!(s, format!("{x}"), "bits {:#x}", x.to_bits());
+            assert_eq!(s, format!("{x}").as_bytes(), "bits {:#x}", x.to_bits());
         }
     }
 }

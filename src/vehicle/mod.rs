@@ -106,18 +106,51 @@ struct Derivative {
     dw: Vec3,
 }
 
+/// What [`derivative`] needs of the vehicle, with the reciprocals taken once per RK4 step
+/// instead of at every evaluation.
+#[derive(Clone, Copy)]
+struct Coefficients {
+    inertia: Vec3,
+    inv_mass: f64,
+    inv_inertia: Vec3,
+}
+
+impl Coefficients {
+    fn new(p: &VehicleParams) -> Self {
+        Coefficients {
+            inertia: p.inertia,
+            inv_mass: 1.0 / p.mass,
+            inv_inertia: Vec3::ONE / p.inertia,
+        }
+    }
+}
+
 /// Rigid-body dynamics, thesis eq. (3.1) in the z-up world frame:
 /// `m r̈ = −m g e3 + R [0, 0, T]ᵀ + f_e`, `I ω̇ = −ω × (I ω) + τ + Rᵀ m_e`, `Ṙ = R S(ω)`
 /// (as `q̇ = ½ q ⊗ (0, ω)` for the quaternion).
-fn derivative(p: &VehicleParams, s: &State, u: &Input, f_e: Vec3, m_e: Vec3) -> Derivative {
-    let rot = s.attitude;
-    let thrust_world = rot * Vec3::new(0.0, 0.0, u.thrust);
-    let dv = -GRAVITY * E3 + (thrust_world + f_e) / p.mass;
-    let i = p.inertia;
-    let iw = i * s.omega;
-    let torque = u.torque - s.omega.cross(iw) + rot.inverse() * m_e;
-    let dw = torque / i;
-    let dq = rot * Quat::from_xyzw(s.omega.x, s.omega.y, s.omega.z, 0.0) * 0.5;
+#[inline]
+fn derivative(c: &Coefficients, s: &State, u: &Input, f_e: Vec3, m_e: Vec3) -> Derivative {
+    let q = s.attitude;
+    // R [0, 0, T]ᵀ = T · (third column of R), written out from the quaternion.
+    let b3 = Vec3::new(
+        2.0 * (q.x * q.z + q.w * q.y),
+        2.0 * (q.y * q.z - q.w * q.x),
+        1.0 - 2.0 * (q.x * q.x + q.y * q.y),
+    );
+    let dv = (b3 * u.thrust + f_e) * c.inv_mass - GRAVITY * E3;
+    let w = s.omega;
+    let mut torque = u.torque - w.cross(c.inertia * w);
+    if m_e != Vec3::ZERO {
+        torque += q.inverse() * m_e;
+    }
+    let dw = torque * c.inv_inertia;
+    // ½ q ⊗ (ω, 0), the Hamilton product written out.
+    let dq = Quat::from_xyzw(
+        0.5 * (q.w * w.x + q.y * w.z - q.z * w.y),
+        0.5 * (q.w * w.y + q.z * w.x - q.x * w.z),
+        0.5 * (q.w * w.z + q.x * w.y - q.y * w.x),
+        -0.5 * (q.x * w.x + q.y * w.y + q.z * w.z),
+    );
     Derivative {
         dp: s.velocity,
         dv,
@@ -126,6 +159,7 @@ fn derivative(p: &VehicleParams, s: &State, u: &Input, f_e: Vec3, m_e: Vec3) -> 
     }
 }
 
+#[inline]
 fn advance(s: &State, d: &Derivative, h: f64) -> State {
     State {
         position: s.position + d.dp * h,
@@ -139,13 +173,14 @@ fn advance(s: &State, d: &Derivative, h: f64) -> State {
 /// `u` held (zero-order hold) and the external force `f_e` (N, world) and moment `m_e`
 /// (N·m, world) constant over the step. The quaternion is re-normalised after the step.
 pub fn rk4_step(p: &VehicleParams, s: &State, u: &Input, f_e: Vec3, m_e: Vec3, dt: f64) -> State {
-    let k1 = derivative(p, s, u, f_e, m_e);
+    let c = Coefficients::new(p);
+    let k1 = derivative(&c, s, u, f_e, m_e);
     let s2 = advance(s, &k1, 0.5 * dt);
-    let k2 = derivative(p, &s2, u, f_e, m_e);
+    let k2 = derivative(&c, &s2, u, f_e, m_e);
     let s3 = advance(s, &k2, 0.5 * dt);
-    let k3 = derivative(p, &s3, u, f_e, m_e);
+    let k3 = derivative(&c, &s3, u, f_e, m_e);
     let s4 = advance(s, &k3, dt);
-    let k4 = derivative(p, &s4, u, f_e, m_e);
+    let k4 = derivative(&c, &s4, u, f_e, m_e);
     let w = dt / 6.0;
     let mut next = State {
         position: s.position + (k1.dp + k2.dp * 2.0 + k3.dp * 2.0 + k4.dp) * w,

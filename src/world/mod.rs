@@ -319,19 +319,95 @@ impl World {
         sensed: &mut Vec<SensedObstacle>,
         scratch: &mut Vec<(f64, usize, usize)>,
     ) -> BodyDistance {
+        let body_radius = half.length();
+        // Broad phase: a primitive whose centre distance is above `range + body_radius` is
+        // neither sensed nor, once some primitive is within `range` of the centre, a candidate
+        // for η_min (its lower bound exceeds that primitive's upper bound). The pass prunes
+        // such primitives by their obstacle's bounding sphere and their own bounding box, and
+        // is repeated without pruning when nothing is within `range`: the result is the same,
+        // bit for bit, as without the broad phase.
+        let prune = range + body_radius;
+        let mut upper = self.centre_pass(pos, body_radius, t, range, prune, sensed, scratch);
+        if upper > range {
+            upper = self.centre_pass(pos, body_radius, t, range, f64::INFINITY, sensed, scratch);
+        }
+        scratch.retain(|c| c.0 < upper);
+        scratch.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best = BodyDistance {
+            distance: upper,
+            obstacle: None,
+        };
+        let axes = crate::math::Mat3::from_quat(rot);
+        let mut exact = f64::INFINITY;
+        for &(lower, i, j) in scratch.iter() {
+            if lower >= exact {
+                break;
+            }
+            if lower >= exact_below {
+                // Every part not measured yet is at least `lower` away, and `lower < exact`: so
+                // η_min >= `lower` >= `exact_below`.
+                best = BodyDistance {
+                    distance: lower,
+                    obstacle: None,
+                };
+                break;
+            }
+            let ob = &self.obstacles[i];
+            let offset = ob.motion.displacement(t);
+            let centre = ob.part_distance(j, pos, offset);
+            let d = ob.parts[j].box_distance_from_centre(
+                offset,
+                half,
+                pos,
+                rot,
+                &axes,
+                centre,
+                ob.cache[j].cos_sin,
+            );
+            if d < exact {
+                exact = d;
+                best = BodyDistance {
+                    distance: d,
+                    obstacle: Some(i),
+                };
+            }
+        }
+        best
+    }
+
+    /// One pass of [`World::query_exact_below`] over the primitives: fills `sensed` (every
+    /// obstacle within `range`, m) and `scratch` (per primitive: centre distance minus
+    /// `body_radius`, obstacle, part), skipping primitives whose bounding sphere or box is
+    /// farther than `prune` (m) from `pos`; returns the smallest centre distance found (m).
+    #[allow(clippy::too_many_arguments)]
+    fn centre_pass(
+        &self,
+        pos: Vec3,
+        body_radius: f64,
+        t: f64,
+        range: f64,
+        prune: f64,
+        sensed: &mut Vec<SensedObstacle>,
+        scratch: &mut Vec<(f64, usize, usize)>,
+    ) -> f64 {
         sensed.clear();
         scratch.clear();
-        let body_radius = half.length();
-        // Upper bound on η_min: the body contains its centre, so its distance to a primitive is
-        // at most the centre's distance.
         let mut upper = f64::INFINITY;
+        let prune2 = prune * prune;
         for (i, ob) in self.obstacles.iter().enumerate() {
             let offset = ob.motion.displacement(t);
+            if (pos - (ob.bound_center + offset)).length() - ob.bound_radius > prune {
+                continue;
+            }
+            let q = pos - offset;
             let mut nearest = SignedDistance {
                 distance: f64::INFINITY,
                 gradient: Vec3::Z,
             };
-            for j in 0..ob.parts.len() {
+            for (j, c) in ob.cache.iter().enumerate() {
+                if (q - q.clamp(c.lo, c.hi)).length_squared() > prune2 {
+                    continue;
+                }
                 let d = ob.part_distance(j, pos, offset);
                 if d.distance < nearest.distance {
                     nearest = d;
@@ -348,37 +424,7 @@ impl World {
                 });
             }
         }
-        scratch.retain(|c| c.0 < upper);
-        scratch.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let mut best = BodyDistance {
-            distance: upper,
-            obstacle: None,
-        };
-        let mut exact = f64::INFINITY;
-        for &(lower, i, j) in scratch.iter() {
-            if lower >= exact {
-                break;
-            }
-            if lower >= exact_below {
-                // Every part not measured yet is at least `lower` away, and `lower < exact`: so
-                // η_min >= `lower` >= `exact_below`.
-                best = BodyDistance {
-                    distance: lower,
-                    obstacle: None,
-                };
-                break;
-            }
-            let ob = &self.obstacles[i];
-            let d = ob.parts[j].box_distance(ob.motion.displacement(t), half, pos, rot);
-            if d < exact {
-                exact = d;
-                best = BodyDistance {
-                    distance: d,
-                    obstacle: Some(i),
-                };
-            }
-        }
-        best
+        upper
     }
 
     /// The world as the planner sees it: known obstacles at their rest positions (t = 0).
@@ -633,6 +679,7 @@ impl ClearanceQuery for KnownWorld<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Mat3;
 
     #[test]
     fn sensing_keeps_only_obstacles_in_range() {
@@ -767,6 +814,162 @@ mod tests {
         let known = world.known();
         for _ in 0..2 * GRID_AFTER_QUERIES {
             assert_eq!(known.clearance(Vec3::new(1.0, 2.0, 3.0)), f64::INFINITY);
+        }
+    }
+
+    /// A random attitude (unit quaternion from a seeded normal draw).
+    fn random_attitude(rng: &mut rand_chacha::ChaCha8Rng) -> Quat {
+        use rand::RngExt;
+        let q = Quat::from_xyzw(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        if q.length() < 1e-3 {
+            Quat::IDENTITY
+        } else {
+            q.normalize()
+        }
+    }
+
+    #[test]
+    fn given_random_poses_then_the_closed_loop_query_gives_the_gjk_distance_and_the_full_scan() {
+        use rand::{RngExt, SeedableRng};
+        // GIVEN the cluttered world and the vehicle's body box
+        let world = clutter();
+        let half = Vec3::new(0.175, 0.15, 0.02);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut sensed, mut scratch, mut full) = (Vec::new(), Vec::new(), Vec::new());
+        let mut level = 0;
+        for q in 0..20_000 {
+            // WHEN queried at random poses in and around the clutter (every fourth one level
+            // and yaw-aligned, the case the closed loop meets beside walls and above roofs)
+            let pos = Vec3::new(
+                rng.random_range(-2.0..14.0),
+                rng.random_range(-2.0..11.0),
+                rng.random_range(-1.0..6.0),
+            );
+            let rot = if q % 4 == 0 {
+                level += 1;
+                Quat::IDENTITY
+            } else {
+                random_attitude(&mut rng)
+            };
+            let t = rng.random_range(0.0..1.5);
+            let range = [0.0, 1.0, 3.0][q % 3];
+            let body = world.query(pos, rot, half, t, range, &mut sensed, &mut scratch);
+            // THEN η_min is the minimum of GJK's box distance over every primitive, from the
+            // obstacle that attains it, within GJK's own accuracy: parry stops at a relative
+            // gap of √(100 ε) ≈ 1.5e-7, and on a cylinder's curved side two runs from different
+            // start directions differ by up to about 5e-6 of the distance (either one lower,
+            // equally often; 4 % of these queries differ by more than 1e-9)
+            let (want, who) = world
+                .obstacles
+                .iter()
+                .enumerate()
+                .flat_map(|(i, ob)| {
+                    ob.parts().iter().map(move |p| {
+                        (p.box_distance(ob.motion.displacement(t), half, pos, rot), i)
+                    })
+                })
+                .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a });
+            assert!(
+                (body.distance - want).abs() <= 1e-5 * (1.0 + want.abs()),
+                "query {q}: {} against {want}",
+                body.distance
+            );
+            let ob = &world.obstacles[body.obstacle.expect("an obstacle")];
+            let d_who = ob
+                .parts()
+                .iter()
+                .map(|p| p.box_distance(ob.motion.displacement(t), half, pos, rot))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (d_who - want).abs() <= 1e-5 * (1.0 + want.abs()),
+                "query {q}: obstacle {who} is nearest"
+            );
+            // AND the sensed obstacles are exactly those of the plain scan
+            world.sense(pos, t, range, &mut full);
+            assert_eq!(sensed, full, "query {q} at {pos}, range {range}");
+        }
+        assert_eq!(level, 5_000);
+    }
+
+    #[test]
+    fn given_an_overlap_then_the_query_reports_the_penetration_as_gjk_does() {
+        // GIVEN a box wall and the body pushed 5 cm into it, level and tilted
+        let wall = Primitive::Cuboid {
+            center: Vec3::new(2.0, 0.0, 1.0),
+            half: Vec3::new(0.1, 2.0, 1.0),
+            yaw: 0.0,
+        };
+        let world = World::new(vec![Obstacle::new(
+            "wall",
+            vec![wall.clone()],
+            true,
+            Motion::Static,
+        )]);
+        let half = Vec3::new(0.175, 0.15, 0.02);
+        for rot in [
+            Quat::IDENTITY,
+            Quat::from_rotation_y(0.4) * Quat::from_rotation_z(0.3),
+        ] {
+            let pos = Vec3::new(1.9 - 0.175 + 0.05, 0.0, 1.0);
+            let d = world.body_distance(pos, rot, half, 0.0);
+            let want = wall.box_distance(Vec3::ZERO, half, pos, rot);
+            // THEN η_min is negative and equals the GJK/EPA value
+            assert!(d.distance < 0.0);
+            assert!(
+                (d.distance - want).abs() < 1e-9,
+                "{} against {want}",
+                d.distance
+            );
+        }
+    }
+
+    #[test]
+    fn given_a_body_beside_a_wall_or_above_a_roof_then_eta_min_is_exact_to_rounding() {
+        use rand::{RngExt, SeedableRng};
+        // GIVEN a yawed box building (face at x' = 1 in its own frame, roof at z = 3)
+        let yaw: f64 = 0.3;
+        let building = Primitive::Cuboid {
+            center: Vec3::new(0.0, 0.0, 1.5),
+            half: Vec3::new(1.0, 2.0, 1.5),
+            yaw,
+        };
+        let world = World::new(vec![Obstacle::new(
+            "b",
+            vec![building],
+            true,
+            Motion::Static,
+        )]);
+        let half = Vec3::new(0.175, 0.15, 0.02);
+        let (c, s) = (yaw.cos(), yaw.sin());
+        let (normal, along) = (Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..2_000 {
+            // WHEN the body, tilted a little, is beside the face or above the roof
+            let tilt = Quat::from_rotation_z(rng.random_range(-3.0..3.0))
+                * Quat::from_rotation_x(rng.random_range(-0.3..0.3))
+                * Quat::from_rotation_y(rng.random_range(-0.3..0.3));
+            let r = Mat3::from_quat(tilt);
+            let gap = rng.random_range(0.01..2.5);
+            let beside = normal * (1.0 + gap)
+                + along * rng.random_range(-1.5..1.5)
+                + Vec3::Z * rng.random_range(0.4..2.6);
+            let above = normal * rng.random_range(-0.6..0.6)
+                + along * rng.random_range(-1.6..1.6)
+                + Vec3::Z * (3.0 + gap);
+            for (pos, n) in [(beside, normal), (above, Vec3::Z)] {
+                let reach = (r.transpose() * n).abs().dot(half);
+                let d = world.body_distance(pos, tilt, half, 0.0).distance;
+                // THEN η_min is the gap less the body's reach along the face normal
+                let want = gap - reach;
+                if want > 0.0 {
+                    assert!((d - want).abs() < 1e-12, "{d} against {want}");
+                }
+            }
         }
     }
 }

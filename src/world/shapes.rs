@@ -219,12 +219,110 @@ impl Primitive {
     }
 }
 
+impl Primitive {
+    /// [`Primitive::box_distance`] given the primitive's signed distance `centre` from the box
+    /// centre `pos` and the box axes `axes` (the columns of `rot`'s matrix); `cos_sin` as in
+    /// [`Primitive::signed_distance_rotated`]. The same value, mostly without GJK:
+    ///
+    /// the signed distance η_P of a convex primitive is convex, so over the box B
+    /// `η_P(x) ≥ η_P(c) + ∇η_P(c)·(x − c) ≥ η_P(c) − h_B(∇η_P(c)) = L`, with h_B the box's
+    /// support about its centre c (`Σⱼ hⱼ |Rⱼ·n|`). When L > 0 the box is apart from P and its
+    /// distance is `min_B η_P`, between L and `U = η_P(x*)` at the box corner x* that attains
+    /// L. Where that corner and the centre share P's nearest face (the usual case beside a
+    /// wall or above a roof) U = L up to rounding: a gap below 1e-12 m returns U. Otherwise (an
+    /// edge, a corner or a cylinder's curved side nearest) GJK runs from the direction
+    /// −∇η_P(c), which is near the answer, instead of the centre-to-centre one. When L ≤ 0 (the
+    /// two may overlap) this is [`Primitive::box_distance`] itself, so that penetration depths
+    /// (EPA's, which depend on where GJK started) are unchanged.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn box_distance_from_centre(
+        &self,
+        offset: Vec3,
+        half: Vec3,
+        pos: Vec3,
+        rot: Quat,
+        axes: &Mat3,
+        centre: SignedDistance,
+        cos_sin: (f64, f64),
+    ) -> f64 {
+        if let Primitive::Sphere { .. } = self {
+            return self.box_distance(offset, half, pos, rot);
+        }
+        let n = centre.gradient;
+        let along = Vec3::new(axes.x_axis.dot(n), axes.y_axis.dot(n), axes.z_axis.dot(n));
+        let lower = centre.distance - along.abs().dot(half);
+        if lower <= 0.0 {
+            // Possibly overlapping: GJK and EPA as in `box_distance`, so that a penetration
+            // depth does not depend on this shortcut.
+            return self.box_distance(offset, half, pos, rot);
+        }
+        {
+            let s = half
+                * Vec3::new(
+                    1f64.copysign(along.x),
+                    1f64.copysign(along.y),
+                    1f64.copysign(along.z),
+                );
+            let corner = pos - axes.x_axis * s.x - axes.y_axis * s.y - axes.z_axis * s.z;
+            let upper = self
+                .signed_distance_rotated(corner, offset, cos_sin)
+                .distance;
+            if upper - lower <= 1e-12 {
+                return upper;
+            }
+        }
+        let p1 = Pose::from_parts(pos, rot);
+        let dir = rot.inverse() * -n;
+        match *self {
+            Primitive::Cuboid {
+                center,
+                half: h2,
+                yaw,
+            } => {
+                let p2 = Pose::from_parts(center + offset, Quat::from_rotation_z(yaw));
+                gjk_distance_from(&p1, &Cuboid::new(half), &p2, &Cuboid::new(h2), dir)
+            }
+            Primitive::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                let p2 = Pose::from_parts(
+                    center + offset,
+                    Quat::from_rotation_x(std::f64::consts::FRAC_PI_2),
+                );
+                gjk_distance_from(
+                    &p1,
+                    &Cuboid::new(half),
+                    &p2,
+                    &Cylinder::new(half_height, radius),
+                    dir,
+                )
+            }
+            Primitive::Sphere { .. } => self.box_distance(offset, half, pos, rot),
+        }
+    }
+}
+
 /// Signed distance (m) between two convex support-mapped shapes: GJK when they are apart, EPA
 /// penetration depth (negative) when they overlap. The EPA buffers are kept per thread, so
 /// the query does not allocate once warmed up.
 fn gjk_distance<G1: SupportMap, G2: SupportMap>(p1: &Pose, s1: &G1, p2: &Pose, s2: &G2) -> f64 {
+    let dir = p1.inv_mul(p2).translation;
+    gjk_distance_from(p1, s1, p2, s2, dir)
+}
+
+/// [`gjk_distance`] with GJK's first support direction `dir` given (in the frame of `p1`; from
+/// shape 1 towards shape 2, need not be unit).
+fn gjk_distance_from<G1: SupportMap, G2: SupportMap>(
+    p1: &Pose,
+    s1: &G1,
+    p2: &Pose,
+    s2: &G2,
+    dir: Vec3,
+) -> f64 {
     let pos12 = p1.inv_mul(p2);
-    let dir = pos12.translation.try_normalize().unwrap_or(Vec3::X);
+    let dir = dir.try_normalize().unwrap_or(Vec3::X);
     let mut simplex = VoronoiSimplex::new();
     simplex.reset(CsoPoint::from_shapes(&pos12, s1, s2, dir));
     match gjk::closest_points(&pos12, s1, s2, f64::MAX, true, &mut simplex) {
