@@ -11,6 +11,7 @@ use quadnav::planning::rrt_connect;
 use quadnav::report::{self, Progress, ReportOptions, SceneReport};
 use quadnav::scene::{self, Scene};
 use quadnav::sim::{Flight, Summary};
+use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -587,11 +588,19 @@ fn default_run(quiet: bool) -> Result<(), String> {
     let folder = take_folder(&out, quiet)?;
     let total = scenes.iter().map(|s| s.controllers.len() as u64).sum();
     let progress = Progress::new(total, !quiet);
-    let mut reports = Vec::with_capacity(scenes.len());
-    for s in scenes {
-        if let Some(r) = compare(s, Vec::new(), &out, Some(&opts), quiet, &progress)? {
-            reports.push(r);
+    // The scenes are planned, flown and reported in parallel (each flight, CSV and figure
+    // depends on its scene alone), then printed in scene order.
+    let done: Vec<Result<Compared, String>> = scenes
+        .into_par_iter()
+        .map(|s| compare(s, Vec::new(), &out, Some(&opts), &progress))
+        .collect();
+    let mut reports = Vec::with_capacity(done.len());
+    for c in done {
+        let c = c?;
+        if !quiet {
+            progress.suspend(|| print!("{}", c.table));
         }
+        reports.extend(c.report);
     }
     let index = report::write_index(&out, &reports).map_err(|e| e.to_string())?;
     folder.finish().map_err(|e| e.to_string())?;
@@ -619,8 +628,11 @@ fn compare_command(
     };
     let folder = take_folder(out, quiet)?;
     let progress = Progress::new(n as u64, !quiet);
-    let report = compare(scene, kinds, out, opts, quiet, &progress)?;
-    let index = match report {
+    let c = compare(scene, kinds, out, opts, &progress)?;
+    if !quiet {
+        progress.suspend(|| print!("{}", c.table));
+    }
+    let index = match c.report {
         Some(r) => {
             Some(report::write_index(out, std::slice::from_ref(&r)).map_err(|e| e.to_string())?)
         }
@@ -634,16 +646,23 @@ fn compare_command(
     Ok(())
 }
 
-/// Plans `scene`, flies `kinds` (the scene's set when empty), writes the outputs and, with
-/// `opts`, the scene's report.
+/// What [`compare`] made of one scene.
+struct Compared {
+    /// The scene's report, when one was asked for.
+    report: Option<SceneReport>,
+    /// The summary table and where the outputs went, for standard output.
+    table: String,
+}
+
+/// Plans `scene`, flies `kinds` (the scene's set when empty) in parallel, writes the outputs
+/// and, with `opts`, the scene's report.
 fn compare(
     scene: Scene,
     kinds: Vec<ControllerSpec>,
     out: &Path,
     opts: Option<&ReportOptions>,
-    quiet: bool,
     progress: &Progress,
-) -> Result<Option<SceneReport>, String> {
+) -> Result<Compared, String> {
     let kinds = if kinds.is_empty() {
         no_duplicates(&scene.controllers).map_err(|k| {
             format!(
@@ -661,7 +680,7 @@ fn compare(
     progress.set_message(format!("{name}: planning"));
     let prepared = prepare(scene).map_err(|e| e.to_string())?;
     let flights: Vec<Flight> = kinds
-        .iter()
+        .par_iter()
         .map(|k| {
             progress.set_message(format!("{name}/{}", k.name()));
             let f = prepared.fly(*k);
@@ -680,23 +699,22 @@ fn compare(
         }
         None => None,
     };
-    if !quiet {
-        progress.suspend(|| {
-            print_table(&prepared, &flights);
-            println!("  written to {}", dir.display());
-        });
-    }
-    Ok(report)
+    let mut table = summary_table(&prepared, &flights);
+    table.push_str(&format!("  written to {}\n", dir.display()));
+    Ok(Compared { report, table })
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("-".into(), |x| format!("{x:.1}"))
 }
 
-fn print_table(p: &Prepared, flights: &[Flight]) {
+/// The summary table of one scene's flights, as printed after a run.
+fn summary_table(p: &Prepared, flights: &[Flight]) -> String {
+    use std::fmt::Write as _;
     let s = &p.scene;
-    println!();
-    println!(
+    let mut t = String::from("\n");
+    let _ = writeln!(
+        t,
         "scene {} — {} (seed {}, path {:.2} m, {} waypoints, t_d {:.1} s, D_s {:.3} m, §5.5 conditions {})",
         s.name,
         s.description,
@@ -707,7 +725,8 @@ fn print_table(p: &Prepared, flights: &[Flight]) {
         p.d_s,
         if p.safety.all_hold { "hold" } else { "do not all hold" }
     );
-    println!(
+    let _ = writeln!(
+        t,
         "  {:<5} {:<24} {:>8} {:>9} {:>8} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>7}",
         "ctrl",
         "outcome",
@@ -724,7 +743,8 @@ fn print_table(p: &Prepared, flights: &[Flight]) {
     );
     for f in flights {
         let m: &Summary = &f.summary;
-        println!(
+        let _ = writeln!(
+        t,
             "  {:<5} {:<24} {:>8} {:>9.2} {:>8} {:>10.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>9.2} {:>7}",
             m.controller,
             m.outcome.name(),
@@ -740,6 +760,7 @@ fn print_table(p: &Prepared, flights: &[Flight]) {
             fmt_opt(m.time_to_goal_s)
         );
     }
+    t
 }
 
 #[derive(serde::Serialize)]

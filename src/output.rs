@@ -61,12 +61,37 @@ impl Drop for TempFile {
     }
 }
 
+/// Rows per block of [`log_csv`]'s parallel formatting.
+const CSV_BLOCK_ROWS: usize = 512;
+
 /// The log as CSV text with [`CSV_HEADER`]. Numbers use Rust's shortest round-trip format
 /// (the text of `format!("{x}")`), so the same flight gives byte-identical text.
+///
+/// Blocks of rows are formatted in parallel on rayon's pool and joined in order, so the text
+/// does not depend on the number of threads.
 pub fn log_csv(log: &[LogRow]) -> String {
-    let mut s: Vec<u8> = Vec::with_capacity(64 + log.len() * 360);
+    use rayon::prelude::*;
+    let blocks: Vec<Vec<u8>> = log
+        .par_chunks(CSV_BLOCK_ROWS)
+        .map(|rows| {
+            let mut block = Vec::with_capacity(rows.len() * 520);
+            csv_rows(&mut block, rows);
+            block
+        })
+        .collect();
+    let len = CSV_HEADER.len() + 1 + blocks.iter().map(Vec::len).sum::<usize>();
+    let mut s: Vec<u8> = Vec::with_capacity(len);
     s.extend_from_slice(CSV_HEADER.as_bytes());
     s.push(b'\n');
+    for b in &blocks {
+        s.extend_from_slice(b);
+    }
+    // Every byte written is ASCII: the header, digits, signs, points, commas and newlines.
+    String::from_utf8(s).unwrap_or_default()
+}
+
+/// Appends the CSV lines of `log` (no header) to `s`.
+fn csv_rows(s: &mut Vec<u8>, log: &[LogRow]) {
     let mut buf = zmij::Buffer::new();
     for r in log {
         let v = [
@@ -109,12 +134,10 @@ pub fn log_csv(log: &[LogRow]) -> String {
             if i > 0 {
                 s.push(b',');
             }
-            push_f64(&mut s, x, &mut buf);
+            push_f64(s, x, &mut buf);
         }
         s.push(b'\n');
     }
-    // Every byte written is ASCII: the header, digits, signs, points, commas and newlines.
-    String::from_utf8(s).unwrap_or_default()
 }
 
 /// Whether two shortest decimal texts of `x` could be equally close to it, where zmij and the

@@ -676,3 +676,38 @@ fn scene_check_validates_files_without_flying_and_names_each_bad_one() {
     assert!(err.contains("broken.toml"), "{err}");
     assert!(err.contains("2 of 3"), "{err}");
 }
+
+#[test]
+fn flights_flown_in_parallel_write_the_same_files_as_on_one_thread() {
+    // GIVEN one scene compared with three controllers, once on one thread and once on four
+    let dir = temp("threads");
+    let mut texts = Vec::new();
+    for threads in ["1", "4"] {
+        let out = format!("out{threads}");
+        let o = Command::new(env!("CARGO_BIN_EXE_quadnav"))
+            .args([
+                "compare",
+                "office",
+                "--controllers",
+                "se3,vrf,imp+cbf",
+                "--no-report",
+                "-q",
+                "--out",
+                &out,
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(&dir)
+            .output()
+            .expect("the binary runs");
+        assert!(o.status.success(), "{}", stderr(&o));
+        let scene = dir.join(&out).join("office");
+        texts.push(
+            ["se3.csv", "vrf.csv", "imp+cbf.csv", "summary.json"]
+                .map(|f| std::fs::read(scene.join(f)).expect("written")),
+        );
+    }
+    // THEN every flight's CSV and the summaries are byte-identical
+    assert_eq!(texts[0], texts[1]);
+    assert!(texts[0][0].len() > 100_000, "a full log was written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

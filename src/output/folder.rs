@@ -559,6 +559,8 @@ pub(super) fn record(path: &Path, bytes: &[u8]) -> Result<(), std::io::Error> {
         parent
     };
     let abs = std::fs::canonicalize(parent)?.join(name);
+    // Hashed before any run's state is locked: outputs written in parallel hash in parallel.
+    let sha256 = sha256_hex(bytes);
     for s in active {
         let mut st = locked(&s);
         let Ok(rel) = abs.strip_prefix(&st.dir) else {
@@ -583,7 +585,7 @@ pub(super) fn record(path: &Path, bytes: &[u8]) -> Result<(), std::io::Error> {
             ManifestEntry {
                 path: rel,
                 bytes: bytes.len() as u64,
-                sha256: sha256_hex(bytes),
+                sha256,
             },
         );
         return Ok(());
