@@ -52,5 +52,29 @@ fn end_to_end(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, flights, end_to_end);
+/// The physics alone: 1 000 RK4 steps of 1 ms of eq. (3.1) with a constant input that keeps the
+/// vehicle turning (elements = steps).
+fn physics(c: &mut Criterion) {
+    use quadnav::math::Vec3;
+    use quadnav::vehicle::{rk4_step, Input, State, VehicleParams};
+    let p = VehicleParams::default();
+    let u = Input {
+        thrust: p.hover_thrust() * 1.01,
+        torque: Vec3::new(1e-4, -2e-4, 5e-5),
+    };
+    let mut group = c.benchmark_group("physics");
+    group.throughput(Throughput::Elements(1000));
+    group.bench_function("rk4_step", |b| {
+        b.iter(|| {
+            let mut s = State::at_rest(Vec3::new(0.0, 0.0, 1.0), 0.3);
+            for _ in 0..1000 {
+                s = rk4_step(&p, black_box(&s), &u, Vec3::ZERO, Vec3::ZERO, 1e-3);
+            }
+            s
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, flights, end_to_end, physics);
 criterion_main!(benches);

@@ -128,7 +128,7 @@ impl Coefficients {
 /// Rigid-body dynamics, thesis eq. (3.1) in the z-up world frame:
 /// `m r̈ = −m g e3 + R [0, 0, T]ᵀ + f_e`, `I ω̇ = −ω × (I ω) + τ + Rᵀ m_e`, `Ṙ = R S(ω)`
 /// (as `q̇ = ½ q ⊗ (0, ω)` for the quaternion).
-#[inline]
+#[inline(always)]
 fn derivative(c: &Coefficients, s: &State, u: &Input, f_e: Vec3, m_e: Vec3) -> Derivative {
     let q = s.attitude;
     // R [0, 0, T]ᵀ = T · (third column of R), written out from the quaternion.
@@ -159,7 +159,7 @@ fn derivative(c: &Coefficients, s: &State, u: &Input, f_e: Vec3, m_e: Vec3) -> D
     }
 }
 
-#[inline]
+#[inline(always)]
 fn advance(s: &State, d: &Derivative, h: f64) -> State {
     State {
         position: s.position + d.dp * h,

@@ -363,6 +363,7 @@ impl World {
                 &axes,
                 centre,
                 ob.cache[j].cos_sin,
+                exact,
             );
             if d < exact {
                 exact = d;
@@ -405,8 +406,18 @@ impl World {
                 gradient: Vec3::Z,
             };
             for (j, c) in ob.cache.iter().enumerate() {
-                if (q - q.clamp(c.lo, c.hi)).length_squared() > prune2 {
+                let box2 = (q - q.clamp(c.lo, c.hi)).length_squared();
+                if box2 > prune2 {
                     continue;
+                }
+                // A part whose box is no nearer than its obstacle's nearest part so far, and at
+                // least `body_radius` beyond the nearest centre distance so far, changes neither
+                // the sensed distance nor `upper`, and its candidate would be dropped below.
+                if box2 > 0.0 {
+                    let b = box2.sqrt();
+                    if b >= nearest.distance && b - body_radius >= upper {
+                        continue;
+                    }
                 }
                 let d = ob.part_distance(j, pos, offset);
                 if d.distance < nearest.distance {

@@ -234,6 +234,10 @@ impl Primitive {
     /// −∇η_P(c), which is near the answer, instead of the centre-to-centre one. When L ≤ 0 (the
     /// two may overlap) this is [`Primitive::box_distance`] itself, so that penetration depths
     /// (EPA's, which depend on where GJK started) are unchanged.
+    ///
+    /// `beat` (m) is the best distance the caller has: a primitive proven farther (L ≥ `beat`,
+    /// or GJK's lower bound above it) returns `f64::INFINITY` without the exact value; pass
+    /// `f64::INFINITY` for the exact value always.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn box_distance_from_centre(
         &self,
@@ -244,6 +248,7 @@ impl Primitive {
         axes: &Mat3,
         centre: SignedDistance,
         cos_sin: (f64, f64),
+        beat: f64,
     ) -> f64 {
         if let Primitive::Sphere { .. } = self {
             return self.box_distance(offset, half, pos, rot);
@@ -256,20 +261,21 @@ impl Primitive {
             // depth does not depend on this shortcut.
             return self.box_distance(offset, half, pos, rot);
         }
-        {
-            let s = half
-                * Vec3::new(
-                    1f64.copysign(along.x),
-                    1f64.copysign(along.y),
-                    1f64.copysign(along.z),
-                );
-            let corner = pos - axes.x_axis * s.x - axes.y_axis * s.y - axes.z_axis * s.z;
-            let upper = self
-                .signed_distance_rotated(corner, offset, cos_sin)
-                .distance;
-            if upper - lower <= 1e-12 {
-                return upper;
-            }
+        if lower >= beat {
+            return f64::INFINITY;
+        }
+        let s = half
+            * Vec3::new(
+                1f64.copysign(along.x),
+                1f64.copysign(along.y),
+                1f64.copysign(along.z),
+            );
+        let corner = pos - axes.x_axis * s.x - axes.y_axis * s.y - axes.z_axis * s.z;
+        let upper = self
+            .signed_distance_rotated(corner, offset, cos_sin)
+            .distance;
+        if upper - lower <= 1e-12 {
+            return upper;
         }
         let p1 = Pose::from_parts(pos, rot);
         let dir = rot.inverse() * -n;
@@ -280,7 +286,7 @@ impl Primitive {
                 yaw,
             } => {
                 let p2 = Pose::from_parts(center + offset, Quat::from_rotation_z(yaw));
-                gjk_distance_from(&p1, &Cuboid::new(half), &p2, &Cuboid::new(h2), dir)
+                gjk_distance_from(&p1, &Cuboid::new(half), &p2, &Cuboid::new(h2), dir, beat)
             }
             Primitive::Cylinder {
                 center,
@@ -297,6 +303,7 @@ impl Primitive {
                     &p2,
                     &Cylinder::new(half_height, radius),
                     dir,
+                    beat,
                 )
             }
             Primitive::Sphere { .. } => self.box_distance(offset, half, pos, rot),
@@ -309,23 +316,25 @@ impl Primitive {
 /// the query does not allocate once warmed up.
 fn gjk_distance<G1: SupportMap, G2: SupportMap>(p1: &Pose, s1: &G1, p2: &Pose, s2: &G2) -> f64 {
     let dir = p1.inv_mul(p2).translation;
-    gjk_distance_from(p1, s1, p2, s2, dir)
+    gjk_distance_from(p1, s1, p2, s2, dir, f64::MAX)
 }
 
 /// [`gjk_distance`] with GJK's first support direction `dir` given (in the frame of `p1`; from
-/// shape 1 towards shape 2, need not be unit).
+/// shape 1 towards shape 2, need not be unit), stopping with `f64::INFINITY` as soon as the
+/// distance is proven above `beat` (m; `f64::MAX` for no such bound).
 fn gjk_distance_from<G1: SupportMap, G2: SupportMap>(
     p1: &Pose,
     s1: &G1,
     p2: &Pose,
     s2: &G2,
     dir: Vec3,
+    beat: f64,
 ) -> f64 {
     let pos12 = p1.inv_mul(p2);
     let dir = dir.try_normalize().unwrap_or(Vec3::X);
     let mut simplex = VoronoiSimplex::new();
     simplex.reset(CsoPoint::from_shapes(&pos12, s1, s2, dir));
-    match gjk::closest_points(&pos12, s1, s2, f64::MAX, true, &mut simplex) {
+    match gjk::closest_points(&pos12, s1, s2, beat, true, &mut simplex) {
         GJKResult::ClosestPoints(a, b, _) => (b - a).length(),
         GJKResult::Intersection => EPA_BUFFERS.with(|epa| {
             match epa.borrow_mut().closest_points(&pos12, s1, s2, &simplex) {
@@ -333,7 +342,10 @@ fn gjk_distance_from<G1: SupportMap, G2: SupportMap>(
                 None => 0.0,
             }
         }),
-        // Not reached with an unbounded max_dist; treat as touching.
+        // Farther than `beat`. (Also parry's answer after 100 iterations: with no bound that
+        // case is treated as touching, as before; with one, as not nearer than the bound.)
+        GJKResult::NoIntersection(_) if beat < f64::MAX => f64::INFINITY,
+        // Not reached with exact distances and no bound; treat as touching.
         GJKResult::Proximity(_) | GJKResult::NoIntersection(_) => 0.0,
     }
 }
