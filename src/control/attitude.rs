@@ -49,10 +49,16 @@ pub fn force_to_attitude(f_d: Vec3, rpy: Vec3, yaw_d: f64, cfg: &ControlConfig) 
 
 /// `f` with its vertical part at least `min_z` (N) and its horizontal part scaled so that `f` is
 /// at most `max_tilt_deg` from vertical.
-pub fn limit_tilt(mut f: Vec3, max_tilt_deg: f64, min_z: f64) -> Vec3 {
+pub fn limit_tilt(f: Vec3, max_tilt_deg: f64, min_z: f64) -> Vec3 {
+    limit_tilt_tan(f, max_tilt_deg.to_radians().tan(), min_z)
+}
+
+/// [`limit_tilt`] with the tangent of the largest tilt given (for controllers that compute it
+/// once).
+pub fn limit_tilt_tan(mut f: Vec3, tan_max_tilt: f64, min_z: f64) -> Vec3 {
     f.z = f.z.max(min_z);
     let horiz = (f.x * f.x + f.y * f.y).sqrt();
-    let max_h = f.z * max_tilt_deg.to_radians().tan();
+    let max_h = f.z * tan_max_tilt;
     if horiz > max_h {
         let k = max_h / horiz;
         f.x *= k;

@@ -2,7 +2,7 @@
 //! (T. Lee, M. Leok, N. H. McClamroch, "Geometric tracking control of a quadrotor UAV on
 //! SE(3)", CDC 2010), in the z-up frame.
 
-use super::attitude::limit_tilt;
+use super::attitude::limit_tilt_tan;
 use super::config::Se3AttitudeLaw;
 use super::{
     check_command, check_input, Command, ControlConfig, ControlError, ControlInput, Controller,
@@ -34,6 +34,8 @@ pub struct Se3 {
     cfg: ControlConfig,
     mass: f64,
     inertia: Vec3,
+    /// tan of `max_tilt_deg`, computed once.
+    tan_max_tilt: f64,
 }
 
 impl Se3 {
@@ -43,14 +45,15 @@ impl Se3 {
             cfg: cfg.clone(),
             mass: vehicle.mass,
             inertia: vehicle.inertia,
+            tan_max_tilt: cfg.max_tilt_deg.to_radians().tan(),
         }
     }
 
-    /// The tilt-bounded force and the desired attitude R_d it defines for yaw `yaw` (rad).
-    fn desired(&self, f_raw: Vec3, yaw: f64) -> (Vec3, Mat3) {
-        let f = limit_tilt(f_raw, self.cfg.max_tilt_deg, self.cfg.min_thrust);
+    /// The tilt-bounded force and the desired attitude R_d it defines for the yaw direction
+    /// `b1c = (cos ψ_d, sin ψ_d, 0)`.
+    fn desired(&self, f_raw: Vec3, b1c: Vec3) -> (Vec3, Mat3) {
+        let f = limit_tilt_tan(f_raw, self.tan_max_tilt, self.cfg.min_thrust);
         let b3 = f.normalize();
-        let b1c = Vec3::new(yaw.cos(), yaw.sin(), 0.0);
         let b2 = b3.cross(b1c).normalize_or(Vec3::Y);
         let b1 = b2.cross(b3);
         (f, Mat3::from_cols(b1, b2, b3))
@@ -74,7 +77,9 @@ impl Controller for Se3 {
         let e_v = s.velocity - r.velocity;
         let f_raw = -kp * e_x - kd * e_v + m * GRAVITY * E3 + m * r.acceleration;
         // Tilt bound and a floor on the vertical component, as for the other controllers.
-        let (f, rd) = self.desired(f_raw, r.yaw);
+        let (sin_yaw, cos_yaw) = r.yaw.sin_cos();
+        let b1c = Vec3::new(cos_yaw, sin_yaw, 0.0);
+        let (f, rd) = self.desired(f_raw, b1c);
         let rot = s.rotation();
         let b3 = rot * E3;
         let thrust = f.dot(b3).max(0.0);
@@ -94,8 +99,8 @@ impl Controller for Se3 {
                 let thrust_dot = f_dot.dot(b3) + f.dot(w_e3);
                 let jerk = (thrust_dot / m) * b3 + (thrust / m) * w_e3;
                 let f_ddot = -kp * e_a - kd * jerk;
-                let (_, rd_p) = self.desired(f_raw + H * f_dot + 0.5 * H * H * f_ddot, r.yaw);
-                let (_, rd_m) = self.desired(f_raw - H * f_dot + 0.5 * H * H * f_ddot, r.yaw);
+                let (_, rd_p) = self.desired(f_raw + H * f_dot + 0.5 * H * H * f_ddot, b1c);
+                let (_, rd_m) = self.desired(f_raw - H * f_dot + 0.5 * H * H * f_ddot, b1c);
                 let rd_dot = (rd_p - rd_m) * (0.5 / H);
                 let rd_ddot = (rd_p - rd * 2.0 + rd_m) * (1.0 / (H * H));
                 let w_hat = rd.transpose() * rd_dot;
@@ -131,7 +136,8 @@ impl Se3 {
         yaw_d: f64,
     ) -> Result<Command, ControlError> {
         let g = &self.cfg.se3;
-        let (f, rd) = self.desired(f, yaw_d);
+        let (sin_yaw, cos_yaw) = yaw_d.sin_cos();
+        let (f, rd) = self.desired(f, Vec3::new(cos_yaw, sin_yaw, 0.0));
         let rot = s.rotation();
         let thrust = f.dot(rot * E3).max(0.0);
         let e_r = 0.5 * vee(rd.transpose() * rot - rot.transpose() * rd);

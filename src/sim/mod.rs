@@ -434,7 +434,12 @@ pub fn simulate_source(
             reference: r.position,
             position: state.position,
             velocity: state.velocity,
-            rpy: state.rpy(),
+            // Only the log shows the Euler angles; the summary does not use them.
+            rpy: if options.keep_log {
+                state.rpy()
+            } else {
+                Vec3::ZERO
+            },
             omega: state.omega,
             thrust: u.thrust,
             torque: u.torque,
