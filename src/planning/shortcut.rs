@@ -1,7 +1,7 @@
 //! Deterministic shortcut simplification of a planned path.
 //!
 //! Greedy: from the current vertex, jump to the farthest later vertex whose straight segment
-//! is valid ([`segment_valid`], the same check RRT-Connect uses), and repeat from there; the
+//! is valid ([`segment_valid`](super::segment_valid), the same check RRT-Connect uses), and repeat from there; the
 //! whole pass is repeated until it removes nothing. [`shortcut`] then densifies the path and
 //! repeats the greedy pass on the dense points (like OMPL's `shortcutPath` on interpolated
 //! states), which pulls the path taut around the inflated obstacles: its corners end up at the
@@ -9,9 +9,10 @@
 //! thesis do. No random numbers are drawn, so the result depends only on the input path and
 //! the world.
 
-use super::validity::segment_valid;
+use super::validity::segment_valid_known;
 use super::{Bounds, ClearanceQuery};
 use crate::math::Vec3;
+use std::cell::Cell;
 
 /// Length (m) of the polyline through `path` (0 for fewer than two points).
 pub fn path_length(path: &[Vec3]) -> f64 {
@@ -19,7 +20,7 @@ pub fn path_length(path: &[Vec3]) -> f64 {
 }
 
 /// Taut shortcut of `path` (m): a path with the same first and last point whose every segment
-/// either passes [`segment_valid`] with `margin` (m) and `resolution` (m) or was already a
+/// either passes [`segment_valid`](super::segment_valid) with `margin` (m) and `resolution` (m) or was already a
 /// segment of `path`, never longer than `path`.
 ///
 /// First the greedy vertex shortcut: from each kept vertex the farthest later vertex reachable
@@ -34,7 +35,14 @@ pub fn shortcut<C: ClearanceQuery + ?Sized>(
     margin: f64,
     resolution: f64,
 ) -> Vec<Vec3> {
-    let mut current = vertex_shortcut(world, bounds, path, margin, resolution);
+    let ck = Checker {
+        world,
+        bounds,
+        margin,
+        resolution,
+    };
+    let nodes: Vec<Node> = path.iter().map(|&p| Node::new(p)).collect();
+    let mut current = vertex_shortcut(&ck, &nodes);
     // Taut pulling: densify (points 10 resolutions apart, at least 15 cm), let every point slide
     // towards the midpoint of its neighbours as far as the segments stay valid (an elastic band,
     // at most 20 sweeps), shortcut again; until a round gains less than 0.1 mm. The first
@@ -46,34 +54,86 @@ pub fn shortcut<C: ClearanceQuery + ?Sized>(
     let spacing = (10.0 * resolution).max(0.15);
     for round in 0..40 {
         let (mut dense, corner) = densify_marked(&current, spacing);
-        relax(world, bounds, &mut dense, margin, resolution, 20);
+        relax(&ck, &mut dense, 20);
         let next = drop_collinear(&if round == 0 {
-            vertex_shortcut(world, bounds, &dense, margin, resolution)
+            vertex_shortcut(&ck, &dense)
         } else {
-            dense_shortcut(world, bounds, &dense, &corner, margin, resolution)
+            dense_shortcut(&ck, &dense, &corner)
         });
-        let improved = path_length(&next) < path_length(&current) - 1e-4;
-        if path_length(&next) < path_length(&current) {
+        let (l_next, l_cur) = (nodes_length(&next), nodes_length(&current));
+        let improved = l_next < l_cur - 1e-4;
+        if l_next < l_cur {
             current = next;
         }
         if !improved {
             break;
         }
     }
-    current
+    current.iter().map(|n| n.p).collect()
+}
+
+/// A path point (m) and its clearance (m), queried once on first use (NaN until then).
+#[derive(Clone, Debug)]
+struct Node {
+    p: Vec3,
+    c: Cell<f64>,
+}
+
+impl Node {
+    fn new(p: Vec3) -> Self {
+        Node {
+            p,
+            c: Cell::new(f64::NAN),
+        }
+    }
+}
+
+/// The world and check settings shared by every step of one [`shortcut`].
+struct Checker<'a, C: ?Sized> {
+    world: &'a C,
+    bounds: &'a Bounds,
+    margin: f64,
+    resolution: f64,
+}
+
+impl<C: ClearanceQuery + ?Sized> Checker<'_, C> {
+    /// Clearance (m) of `n`, from its cache or queried (and cached) now.
+    fn clearance(&self, n: &Node) -> f64 {
+        let c = n.c.get();
+        if !c.is_nan() {
+            return c;
+        }
+        let c = self.world.clearance(n.p);
+        n.c.set(c);
+        c
+    }
+
+    /// [`segment_valid`](super::segment_valid) from `a` to `b`, using and filling their cached clearances.
+    fn valid(&self, a: &Node, b: &Node) -> bool {
+        self.bounds.contains(a.p)
+            && self.bounds.contains(b.p)
+            && segment_valid_known(
+                self.world,
+                self.bounds,
+                a.p,
+                self.clearance(a),
+                b.p,
+                || self.clearance(b),
+                self.margin,
+                self.resolution,
+            )
+    }
+}
+
+/// Length (m) of the polyline through the nodes.
+fn nodes_length(path: &[Node]) -> f64 {
+    path.windows(2).map(|w| w[0].p.distance(w[1].p)).sum()
 }
 
 /// `sweeps` passes of elastic-band relaxation: each interior point moves towards the midpoint
 /// of its neighbours by the largest of 1, 1/2, 1/4 of the way that keeps both of its segments
 /// valid. Every accepted move keeps the path valid and does not lengthen it.
-fn relax<C: ClearanceQuery + ?Sized>(
-    world: &C,
-    bounds: &Bounds,
-    p: &mut [Vec3],
-    margin: f64,
-    resolution: f64,
-    sweeps: usize,
-) {
+fn relax<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, p: &mut [Node], sweeps: usize) {
     let n = p.len();
     // A point whose neighbourhood did not change since its last try would fail again: only
     // points next to a moved point are retried.
@@ -86,15 +146,13 @@ fn relax<C: ClearanceQuery + ?Sized>(
             if !(dirty[i - 1] || dirty[i] || dirty[i + 1]) {
                 continue;
             }
-            let d = (p[i - 1] + p[i + 1]) * 0.5 - p[i];
+            let d = (p[i - 1].p + p[i + 1].p) * 0.5 - p[i].p;
             if d.length() < 5e-4 {
                 continue;
             }
             for frac in [1.0, 0.5, 0.25] {
-                let q = p[i] + d * frac;
-                if segment_valid(world, bounds, p[i - 1], q, margin, resolution)
-                    && segment_valid(world, bounds, q, p[i + 1], margin, resolution)
-                {
+                let q = Node::new(p[i].p + d * frac);
+                if ck.valid(&p[i - 1], &q) && ck.valid(&q, &p[i + 1]) {
                     p[i] = q;
                     moved += d.length() * frac;
                     next_dirty[i] = true;
@@ -110,16 +168,10 @@ fn relax<C: ClearanceQuery + ?Sized>(
 }
 
 /// Greedy vertex shortcut repeated until it removes nothing.
-fn vertex_shortcut<C: ClearanceQuery + ?Sized>(
-    world: &C,
-    bounds: &Bounds,
-    path: &[Vec3],
-    margin: f64,
-    resolution: f64,
-) -> Vec<Vec3> {
+fn vertex_shortcut<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, path: &[Node]) -> Vec<Node> {
     let mut current = path.to_vec();
     loop {
-        let next = shortcut_pass(world, bounds, &current, margin, resolution);
+        let next = shortcut_pass(ck, &current);
         if next.len() == current.len() {
             return current;
         }
@@ -138,22 +190,18 @@ fn vertex_shortcut<C: ClearanceQuery + ?Sized>(
 /// in `corner` (the previous round's corners) beyond the one found are tried as well, farthest
 /// first, and the farthest valid one wins.
 fn dense_shortcut<C: ClearanceQuery + ?Sized>(
-    world: &C,
-    bounds: &Bounds,
-    path: &[Vec3],
+    ck: &Checker<'_, C>,
+    path: &[Node],
     corner: &[bool],
-    margin: f64,
-    resolution: f64,
-) -> Vec<Vec3> {
+) -> Vec<Node> {
     let n = path.len();
     if n < 3 {
         return path.to_vec();
     }
-    let valid =
-        |i: usize, j: usize| segment_valid(world, bounds, path[i], path[j], margin, resolution);
+    let valid = |i: usize, j: usize| ck.valid(&path[i], &path[j]);
     let corners: Vec<usize> = (0..n).filter(|&j| corner[j] || j == n - 1).collect();
     let mut out = Vec::with_capacity(n);
-    out.push(path[0]);
+    out.push(path[0].clone());
     let mut i = 0;
     while i < n - 1 {
         // Invariant: i + good is valid (or the next vertex); i + bad is invalid or past the end.
@@ -188,68 +236,64 @@ fn dense_shortcut<C: ClearanceQuery + ?Sized>(
             j = far;
         }
         i = j;
-        out.push(path[i]);
+        out.push(path[i].clone());
     }
-    vertex_shortcut(world, bounds, &out, margin, resolution)
+    vertex_shortcut(ck, &out)
 }
 
 /// The path with extra points at most `spacing` (m) apart, and which of its points are the
 /// vertices of `path`.
-fn densify_marked(path: &[Vec3], spacing: f64) -> (Vec<Vec3>, Vec<bool>) {
+fn densify_marked(path: &[Node], spacing: f64) -> (Vec<Node>, Vec<bool>) {
     let mut out = Vec::with_capacity(path.len() * 4);
     let mut corner = Vec::with_capacity(path.len() * 4);
     for w in path.windows(2) {
-        let n = ((w[0].distance(w[1]) / spacing).ceil() as usize).max(1);
-        for k in 0..n {
-            out.push(w[0].lerp(w[1], k as f64 / n as f64));
-            corner.push(k == 0);
+        let n = ((w[0].p.distance(w[1].p) / spacing).ceil() as usize).max(1);
+        out.push(w[0].clone());
+        corner.push(true);
+        for k in 1..n {
+            out.push(Node::new(w[0].p.lerp(w[1].p, k as f64 / n as f64)));
+            corner.push(false);
         }
     }
     if let Some(last) = path.last() {
-        out.push(*last);
+        out.push(last.clone());
         corner.push(true);
     }
     (out, corner)
 }
 
 /// Removes interior points where the path goes straight on (within 1e-9 rad-ish).
-fn drop_collinear(path: &[Vec3]) -> Vec<Vec3> {
-    let mut out: Vec<Vec3> = Vec::with_capacity(path.len());
-    for &p in path {
+fn drop_collinear(path: &[Node]) -> Vec<Node> {
+    let mut out: Vec<Node> = Vec::with_capacity(path.len());
+    for node in path {
         if out.len() >= 2 {
-            let a = out[out.len() - 2];
-            let b = out[out.len() - 1];
-            let (u, v) = (b - a, p - b);
+            let a = out[out.len() - 2].p;
+            let b = out[out.len() - 1].p;
+            let (u, v) = (b - a, node.p - b);
             if u.cross(v).length() <= 1e-9 * u.length() * v.length() && u.dot(v) > 0.0 {
                 out.pop();
             }
         }
-        out.push(p);
+        out.push(node.clone());
     }
     out
 }
 
 /// One greedy farthest-valid-vertex pass.
-fn shortcut_pass<C: ClearanceQuery + ?Sized>(
-    world: &C,
-    bounds: &Bounds,
-    path: &[Vec3],
-    margin: f64,
-    resolution: f64,
-) -> Vec<Vec3> {
+fn shortcut_pass<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, path: &[Node]) -> Vec<Node> {
     let n = path.len();
     if n < 3 {
         return path.to_vec();
     }
     let mut out = Vec::with_capacity(n);
-    out.push(path[0]);
+    out.push(path[0].clone());
     let mut i = 0;
     while i < n - 1 {
         let j = (i + 2..n)
             .rev()
-            .find(|&j| segment_valid(world, bounds, path[i], path[j], margin, resolution))
+            .find(|&j| ck.valid(&path[i], &path[j]))
             .unwrap_or(i + 1);
-        out.push(path[j]);
+        out.push(path[j].clone());
         i = j;
     }
     out

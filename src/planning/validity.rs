@@ -56,7 +56,53 @@ pub fn segment_valid<C: ClearanceQuery + ?Sized>(
     if !bounds.contains(a) || !bounds.contains(b) {
         return false;
     }
-    let mut c_prev = world.clearance(a) - margin;
+    trace(
+        world,
+        a,
+        world.clearance(a),
+        b,
+        || world.clearance(b),
+        margin,
+        resolution,
+    )
+}
+
+/// [`segment_valid`] for end points whose clearances (m) are known or kept by the caller (the
+/// shortcut caches them per path point): `ca = world.clearance(a)`, and `cb()` returns
+/// `world.clearance(b)`, called at most once and only when the trace reaches `b`. The same answer
+/// as [`segment_valid`] for the same values, bit for bit, with up to two queries fewer.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn segment_valid_known<C: ClearanceQuery + ?Sized>(
+    world: &C,
+    bounds: &Bounds,
+    a: Vec3,
+    ca: f64,
+    b: Vec3,
+    cb: impl FnOnce() -> f64,
+    margin: f64,
+    resolution: f64,
+) -> bool {
+    if !(resolution.is_finite() && resolution > 0.0 && margin.is_finite()) {
+        return false;
+    }
+    if !bounds.contains(a) || !bounds.contains(b) {
+        return false;
+    }
+    trace(world, a, ca, b, cb, margin, resolution)
+}
+
+/// The sphere tracing of [`segment_valid`] from `a` (clearance `ca`, m) to `b`; `cb` gives the
+/// clearance of `b` when the trace reaches it. `margin` finite, `resolution` finite and > 0.
+fn trace<C: ClearanceQuery + ?Sized>(
+    world: &C,
+    a: Vec3,
+    ca: f64,
+    b: Vec3,
+    cb: impl FnOnce() -> f64,
+    margin: f64,
+    resolution: f64,
+) -> bool {
+    let mut c_prev = ca - margin;
     if c_prev.is_nan() || c_prev < 0.0 {
         return false;
     }
@@ -71,7 +117,7 @@ pub fn segment_valid<C: ClearanceQuery + ?Sized>(
         let step = c_prev.max(resolution);
         let remaining = len - s;
         if step >= remaining {
-            let c_end = world.clearance(b) - margin;
+            let c_end = cb() - margin;
             return c_end >= 0.0 && c_prev + c_end >= remaining;
         }
         s += step;
