@@ -9,7 +9,7 @@
 //! thesis do. No random numbers are drawn, so the result depends only on the input path and
 //! the world.
 
-use super::validity::segment_valid_known;
+use super::validity::segment_check_known;
 use super::{Bounds, ClearanceQuery};
 use crate::math::Vec3;
 use std::cell::Cell;
@@ -108,20 +108,55 @@ impl<C: ClearanceQuery + ?Sized> Checker<'_, C> {
         c
     }
 
-    /// [`segment_valid`](super::segment_valid) from `a` to `b`, using and filling their cached clearances.
+    /// [`segment_valid`](super::segment_valid) from `a` to `b`, using and filling their cached
+    /// clearances.
     fn valid(&self, a: &Node, b: &Node) -> bool {
-        self.bounds.contains(a.p)
-            && self.bounds.contains(b.p)
-            && segment_valid_known(
-                self.world,
-                self.bounds,
-                a.p,
-                self.clearance(a),
-                b.p,
-                || self.clearance(b),
-                self.margin,
-                self.resolution,
-            )
+        self.check(a, b).is_none()
+    }
+
+    /// [`segment_check_known`] from `a` to `b`, using and filling their cached clearances: `None`
+    /// when valid, else where (m from `a`) the check stopped.
+    fn check(&self, a: &Node, b: &Node) -> Option<f64> {
+        if !(self.bounds.contains(a.p) && self.bounds.contains(b.p)) {
+            return Some(0.0);
+        }
+        segment_check_known(
+            self.world,
+            self.bounds,
+            a.p,
+            self.clearance(a),
+            b.p,
+            || self.clearance(b),
+            self.margin,
+            self.resolution,
+        )
+    }
+
+    /// [`Checker::valid`] for one of a fan of segments from `a`, with the same answer: first the
+    /// point `probe` (m from `a`) where the check of an earlier segment of the fan stopped is
+    /// tried. A clearance below the margin there proves the segment invalid for one query: the
+    /// sphere tracing could never accept it, since its free balls hold only points with
+    /// clearance >= margin (1-Lipschitz clearance, [`ClearanceQuery`]). Otherwise the full check
+    /// runs, and `probe` moves to where it stopped if it did. The scans of the greedy shortcut
+    /// test one vertex against many across the same obstacle, and most of those tests fail.
+    fn valid_probed(&self, a: &Node, b: &Node, probe: &Cell<Option<f64>>) -> bool {
+        if let Some(s) = probe.get() {
+            let d = b.p - a.p;
+            let len = d.length();
+            if s > 0.0 && s < len && self.bounds.contains(a.p) && self.bounds.contains(b.p) {
+                // Also false for NaN: no proof, run the check.
+                if self.world.clearance(a.p + d * (s / len)) < self.margin {
+                    return false;
+                }
+            }
+        }
+        match self.check(a, b) {
+            None => true,
+            Some(s) => {
+                probe.set(Some(s));
+                false
+            }
+        }
     }
 }
 
@@ -227,11 +262,12 @@ fn dense_shortcut<C: ClearanceQuery + ?Sized>(
             }
         }
         let mut j = i + good;
+        let probe = Cell::new(None);
         if let Some(&far) = corners
             .iter()
             .rev()
             .take_while(|&&c| c > j)
-            .find(|&&c| valid(i, c))
+            .find(|&&c| ck.valid_probed(&path[i], &path[c], &probe))
         {
             j = far;
         }
@@ -289,9 +325,10 @@ fn shortcut_pass<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, path: &[Node])
     out.push(path[0].clone());
     let mut i = 0;
     while i < n - 1 {
+        let probe = Cell::new(None);
         let j = (i + 2..n)
             .rev()
-            .find(|&j| ck.valid(&path[i], &path[j]))
+            .find(|&j| ck.valid_probed(&path[i], &path[j], &probe))
             .unwrap_or(i + 1);
         out.push(path[j].clone());
         i = j;

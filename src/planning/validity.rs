@@ -65,14 +65,18 @@ pub fn segment_valid<C: ClearanceQuery + ?Sized>(
         margin,
         resolution,
     )
+    .is_none()
 }
 
 /// [`segment_valid`] for end points whose clearances (m) are known or kept by the caller (the
 /// shortcut caches them per path point): `ca = world.clearance(a)`, and `cb()` returns
 /// `world.clearance(b)`, called at most once and only when the trace reaches `b`. The same answer
-/// as [`segment_valid`] for the same values, bit for bit, with up to two queries fewer.
+/// as [`segment_valid`] for the same values, bit for bit, with up to two queries fewer: `None`
+/// when the segment is valid, else `Some(s)` with the distance (m) from `a` of the check point
+/// where the trace stopped (0 for an end point out of bounds or `a` within the margin, the
+/// segment's length for `b`).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn segment_valid_known<C: ClearanceQuery + ?Sized>(
+pub(crate) fn segment_check_known<C: ClearanceQuery + ?Sized>(
     world: &C,
     bounds: &Bounds,
     a: Vec3,
@@ -81,18 +85,20 @@ pub(crate) fn segment_valid_known<C: ClearanceQuery + ?Sized>(
     cb: impl FnOnce() -> f64,
     margin: f64,
     resolution: f64,
-) -> bool {
+) -> Option<f64> {
     if !(resolution.is_finite() && resolution > 0.0 && margin.is_finite()) {
-        return false;
+        return Some(0.0);
     }
     if !bounds.contains(a) || !bounds.contains(b) {
-        return false;
+        return Some(0.0);
     }
     trace(world, a, ca, b, cb, margin, resolution)
 }
 
 /// The sphere tracing of [`segment_valid`] from `a` (clearance `ca`, m) to `b`; `cb` gives the
 /// clearance of `b` when the trace reaches it. `margin` finite, `resolution` finite and > 0.
+/// `None` when the segment is valid, else `Some(s)`: the distance (m) from `a` of the check
+/// point where the trace stopped.
 fn trace<C: ClearanceQuery + ?Sized>(
     world: &C,
     a: Vec3,
@@ -101,15 +107,15 @@ fn trace<C: ClearanceQuery + ?Sized>(
     cb: impl FnOnce() -> f64,
     margin: f64,
     resolution: f64,
-) -> bool {
+) -> Option<f64> {
     let mut c_prev = ca - margin;
     if c_prev.is_nan() || c_prev < 0.0 {
-        return false;
+        return Some(0.0);
     }
     let d = b - a;
     let len = d.length();
     if len == 0.0 {
-        return true;
+        return None;
     }
     let dir = d / len;
     let mut s = 0.0;
@@ -118,12 +124,16 @@ fn trace<C: ClearanceQuery + ?Sized>(
         let remaining = len - s;
         if step >= remaining {
             let c_end = cb() - margin;
-            return c_end >= 0.0 && c_prev + c_end >= remaining;
+            return if c_end >= 0.0 && c_prev + c_end >= remaining {
+                None
+            } else {
+                Some(len)
+            };
         }
         s += step;
         let c = world.clearance(a + dir * s) - margin;
         if c.is_nan() || c < 0.0 || c_prev + c < step {
-            return false;
+            return Some(s);
         }
         c_prev = c;
     }
