@@ -45,12 +45,16 @@ pub fn shortcut<C: ClearanceQuery + ?Sized>(
     let mut current = vertex_shortcut(&ck, &nodes);
     // Taut pulling: densify (points 10 resolutions apart, at least 15 cm), let every point slide
     // towards the midpoint of its neighbours as far as the segments stay valid (an elastic band,
-    // at most 20 sweeps), shortcut again; until a round gains less than 0.1 mm. The first
-    // round's shortcut is the exhaustive greedy one (it fixes which side of each obstacle the
-    // path takes); later rounds only move corners a little and use the O(log n) search of
-    // [`dense_shortcut`]. Measured against exhaustive shortcuts every round with 40 sweeps on
-    // 10 cm spacing (office, outdoor, forest, narrow passage; 50 seeds each): every path within
-    // 0.17 % of that length, medians within 0.07 %, 2-10x less time.
+    // at most 20 sweeps, points closer than 1 mm to their neighbours' midpoint stay), shortcut
+    // again; until a round gains less than 1 mm. The first round's shortcut is the exhaustive
+    // greedy one (it fixes which side of each obstacle the path takes); later rounds only move
+    // corners a little and use the O(log n) search of [`dense_shortcut`]. Measured against
+    // exhaustive shortcuts every round with 40 sweeps on 10 cm spacing (office, outdoor, forest,
+    // narrow passage; 50 seeds each): every path within 0.17 % of that length, medians within
+    // 0.07 %, 2-10x less time. Sub-millimetre moves and gains buy < 0.01 %: against 0.5 mm moves
+    // and 0.1 mm gains (seeds 301-600, four scenes) medians within 0.01 %, mean lengths within
+    // 0.05 %, 19-32 % fewer clearance queries. (Halving the first round's sweeps saves another
+    // 8-16 % but flips more paths to the other side of an obstacle.)
     let spacing = (10.0 * resolution).max(0.15);
     for round in 0..40 {
         let (mut dense, corner) = densify_marked(&current, spacing);
@@ -61,7 +65,7 @@ pub fn shortcut<C: ClearanceQuery + ?Sized>(
             dense_shortcut(&ck, &dense, &corner)
         });
         let (l_next, l_cur) = (nodes_length(&next), nodes_length(&current));
-        let improved = l_next < l_cur - 1e-4;
+        let improved = l_next < l_cur - 1e-3;
         if l_next < l_cur {
             current = next;
         }
@@ -165,9 +169,10 @@ fn nodes_length(path: &[Node]) -> f64 {
     path.windows(2).map(|w| w[0].p.distance(w[1].p)).sum()
 }
 
-/// `sweeps` passes of elastic-band relaxation: each interior point moves towards the midpoint
-/// of its neighbours by the largest of 1, 1/2, 1/4 of the way that keeps both of its segments
-/// valid. Every accepted move keeps the path valid and does not lengthen it.
+/// `sweeps` passes of elastic-band relaxation: each interior point at least 1 mm off the
+/// midpoint of its neighbours moves towards it by the largest of 1, 1/2, 1/4 of the way that
+/// keeps both of its segments valid. Every accepted move keeps the path valid and does not
+/// lengthen it.
 fn relax<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, p: &mut [Node], sweeps: usize) {
     let n = p.len();
     // A point whose neighbourhood did not change since its last try would fail again: only
@@ -182,7 +187,7 @@ fn relax<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, p: &mut [Node], sweeps
                 continue;
             }
             let d = (p[i - 1].p + p[i + 1].p) * 0.5 - p[i].p;
-            if d.length() < 5e-4 {
+            if d.length() < 1e-3 {
                 continue;
             }
             for frac in [1.0, 0.5, 0.25] {
@@ -214,8 +219,7 @@ fn vertex_shortcut<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, path: &[Node
     }
 }
 
-/// Greedy shortcut of a densified, relaxed path: one fast pass, then [`vertex_shortcut`] on
-/// what it kept (a few dozen points).
+/// Greedy shortcut of a densified, relaxed path in one fast pass.
 ///
 /// From the current vertex `i` the farthest valid vertex is searched by galloping (i + 2, i + 3,
 /// i + 5, i + 9, …) until a segment fails and bisecting between the last valid and the first
@@ -223,7 +227,9 @@ fn vertex_shortcut<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, path: &[Node
 /// the end. Visibility along a dense relaxed path is nearly always an interval (the vertices up
 /// to the next corner), and where it is not the gallop could stop short: so the vertices marked
 /// in `corner` (the previous round's corners) beyond the one found are tried as well, farthest
-/// first, and the farthest valid one wins.
+/// first, and the farthest valid one wins. (A further exhaustive pass over the kept vertices
+/// moved the median lengths by < 0.01 % once the corners are tried, at about a third of this
+/// function's queries, so there is none.)
 fn dense_shortcut<C: ClearanceQuery + ?Sized>(
     ck: &Checker<'_, C>,
     path: &[Node],
@@ -274,7 +280,7 @@ fn dense_shortcut<C: ClearanceQuery + ?Sized>(
         i = j;
         out.push(path[i].clone());
     }
-    vertex_shortcut(ck, &out)
+    out
 }
 
 /// The path with extra points at most `spacing` (m) apart, and which of its points are the
