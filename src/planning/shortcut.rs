@@ -81,6 +81,8 @@ pub fn shortcut<C: ClearanceQuery + ?Sized>(
 struct Node {
     p: Vec3,
     c: Cell<f64>,
+    /// A lower bound (m) on the clearance while `c` is not known (-inf when there is none).
+    lb: f64,
 }
 
 impl Node {
@@ -88,6 +90,17 @@ impl Node {
         Node {
             p,
             c: Cell::new(f64::NAN),
+            lb: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The clearance (m) if known, else the lower bound `lb`.
+    fn clearance_bound(&self) -> f64 {
+        let c = self.c.get();
+        if c.is_nan() {
+            self.lb
+        } else {
+            c
         }
     }
 }
@@ -134,6 +147,24 @@ impl<C: ClearanceQuery + ?Sized> Checker<'_, C> {
             self.margin,
             self.resolution,
         )
+    }
+
+    /// Whether the segments `a → q → b` lie, with their end points, inside the ball around `q`
+    /// that its clearance bound ([`Node::clearance_bound`]) leaves free of the margin: then both
+    /// are valid without a query. The sphere tracing accepts both for the exact clearances then
+    /// too (every check point lies in that ball, its free ball overlaps the next), so this
+    /// changes no answer of [`Checker::valid`], it only skips the queries far from obstacles.
+    fn inside_free_ball(&self, a: &Node, q: &Node, b: &Node) -> bool {
+        // Slack for rounding in the distances.
+        let free = q.clearance_bound() - self.margin - 1e-9;
+        self.bounds.contains(a.p)
+            && self.bounds.contains(q.p)
+            && self.bounds.contains(b.p)
+            && self.margin.is_finite()
+            && self.resolution.is_finite()
+            && self.resolution > 0.0
+            && free >= q.p.distance(a.p)
+            && free >= q.p.distance(b.p)
     }
 
     /// [`Checker::valid`] for one of a fan of segments from `a`, with the same answer: first the
@@ -191,8 +222,14 @@ fn relax<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, p: &mut [Node], sweeps
                 continue;
             }
             for frac in [1.0, 0.5, 0.25] {
-                let q = Node::new(p[i].p + d * frac);
-                if ck.valid(&p[i - 1], &q) && ck.valid(&q, &p[i + 1]) {
+                // Clearance is 1-Lipschitz, so the move by |d| frac leaves q at least this clear.
+                let q = Node {
+                    lb: p[i].clearance_bound() - (d * frac).length(),
+                    ..Node::new(p[i].p + d * frac)
+                };
+                if ck.inside_free_ball(&p[i - 1], &q, &p[i + 1])
+                    || (ck.valid(&p[i - 1], &q) && ck.valid(&q, &p[i + 1]))
+                {
                     p[i] = q;
                     moved += d.length() * frac;
                     next_dirty[i] = true;

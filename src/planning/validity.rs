@@ -29,7 +29,8 @@ pub fn point_valid<C: ClearanceQuery + ?Sized>(
 /// `max(c, resolution)` further along (so far from obstacles a segment costs a handful of
 /// queries, never more than one per `resolution` metres), and two consecutive check points `δ`
 /// apart with margins `c₁`, `c₂` are accepted only if `c₁ + c₂ >= δ`, i.e. their free balls
-/// overlap along the segment. Both end points are checked.
+/// overlap along the segment. Both end points are checked: `a` by a query, `b` by a query unless
+/// the last free ball already holds it (then its clearance is >= `margin` by the same bound).
 ///
 /// The test is therefore exact in one direction and `resolution`-tolerant in the other:
 /// * accepted ⇒ every point of the segment (not only the check points) has clearance >=
@@ -123,6 +124,12 @@ fn trace<C: ClearanceQuery + ?Sized>(
         let step = c_prev.max(resolution);
         let remaining = len - s;
         if step >= remaining {
+            // The last free ball reaches past b (with slack for rounding): b's clearance is at
+            // least margin + c_prev - remaining >= margin (1-Lipschitz), and the two balls
+            // overlap, so the query at b could only confirm it.
+            if c_prev >= remaining + 1e-9 {
+                return None;
+            }
             let c_end = cb() - margin;
             return if c_end >= 0.0 && c_prev + c_end >= remaining {
                 None
