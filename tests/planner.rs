@@ -239,6 +239,48 @@ fn given_different_seeds_when_planning_then_the_raw_paths_generally_differ() {
 }
 
 #[test]
+fn given_a_window_barely_wider_than_the_margin_when_shortcutting_seeds_1_to_20_then_the_taut_path_keeps_the_margin_and_is_shorter(
+) {
+    // GIVEN a wall across the room with one 0.8 m square window: at the 0.25 m margin only
+    // 0.3 m of it is free, so the taut path runs along the window's edges at the margin
+    let world = TestWorld::default()
+        .aabb([0.0, 4.9, 0.0], [4.6, 5.1, 3.0])
+        .aabb([5.4, 4.9, 0.0], [10.0, 5.1, 3.0])
+        .aabb([4.6, 4.9, 0.0], [5.4, 5.1, 1.1])
+        .aabb([4.6, 4.9, 1.9], [5.4, 5.1, 3.0]);
+    let bounds = room_bounds();
+    let (start, goal) = (v(2.0, 1.0, 0.8), v(8.0, 9.0, 2.0));
+    for seed in 1..=20 {
+        let c = PlannerConfig {
+            shortcut: false,
+            ..cfg(seed)
+        };
+        let raw = rrt_connect(&world, &bounds, start, goal, &c)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"))
+            .raw_path;
+        // WHEN the raw path is pulled taut
+        let cut = shortcut(&world, &bounds, &raw, c.margin, c.resolution);
+        // THEN it keeps its ends, the margin everywhere (1 mm re-check), and is shorter than
+        // the raw path but not shorter than the straight line
+        assert_eq!((cut[0], *cut.last().unwrap()), (start, goal), "seed {seed}");
+        let (worst, at) = fine_min_clearance(&world, &bounds, &cut);
+        assert!(
+            worst >= c.margin - 1e-9,
+            "seed {seed}: clearance {worst} at {at}"
+        );
+        assert!(
+            path_length(&cut) < path_length(&raw),
+            "seed {seed}: {} >= {}",
+            path_length(&cut),
+            path_length(&raw)
+        );
+        assert!(path_length(&cut) >= start.distance(goal), "seed {seed}");
+        // ... and it does run within 2 cm of the margin somewhere: it is taut, not just valid
+        assert!(worst < c.margin + 0.02, "seed {seed}: clearance {worst}");
+    }
+}
+
+#[test]
 fn given_seeds_1_to_50_then_the_shortcut_path_is_never_longer_than_the_raw_path() {
     let world = cluttered_world();
     let bounds = room_bounds();

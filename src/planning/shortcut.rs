@@ -378,3 +378,150 @@ fn shortcut_pass<C: ClearanceQuery + ?Sized>(ck: &Checker<'_, C>, path: &[Node])
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A wall at y = 5 m (0.2 m thick) with a 0.8 m square window centred at x = 5, z = 1.5,
+    /// as exact signed distances to boxes; counts its queries.
+    struct Window {
+        queries: Cell<usize>,
+    }
+
+    fn box_distance(p: Vec3, lo: Vec3, hi: Vec3) -> f64 {
+        let (c, h) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        let q = (p - c).abs() - h;
+        q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
+    }
+
+    impl ClearanceQuery for Window {
+        fn clearance(&self, p: Vec3) -> f64 {
+            self.queries.set(self.queries.get() + 1);
+            [
+                (Vec3::new(0.0, 4.9, 0.0), Vec3::new(4.6, 5.1, 3.0)),
+                (Vec3::new(5.4, 4.9, 0.0), Vec3::new(10.0, 5.1, 3.0)),
+                (Vec3::new(4.6, 4.9, 0.0), Vec3::new(5.4, 5.1, 1.1)),
+                (Vec3::new(4.6, 4.9, 1.9), Vec3::new(5.4, 5.1, 3.0)),
+            ]
+            .iter()
+            .map(|&(lo, hi)| box_distance(p, lo, hi))
+            .fold(f64::INFINITY, f64::min)
+        }
+    }
+
+    fn checker<'a>(world: &'a Window, bounds: &'a Bounds) -> Checker<'a, Window> {
+        Checker {
+            world,
+            bounds,
+            margin: 0.25,
+            resolution: 0.01,
+        }
+    }
+
+    fn bounds() -> Bounds {
+        Bounds::new(Vec3::ZERO, Vec3::new(10.0, 10.0, 3.0)).unwrap()
+    }
+
+    #[test]
+    fn given_fans_of_segments_through_a_window_then_the_probe_changes_no_answer_and_saves_queries()
+    {
+        // GIVEN a wall with a window and fans of segments from points before it to a grid of
+        // points behind it (some through the window, most into the wall)
+        let world = Window {
+            queries: Cell::new(0),
+        };
+        let b = bounds();
+        let ck = checker(&world, &b);
+        let (mut plain_queries, mut probed_queries) = (0, 0);
+        let mut valid_count = 0;
+        let mut total = 0;
+        for a in [
+            Vec3::new(5.0, 3.0, 1.5),
+            Vec3::new(3.0, 2.0, 1.0),
+            Vec3::new(5.1, 4.5, 1.6),
+        ] {
+            let targets: Vec<Vec3> = (0..40)
+                .flat_map(|i| {
+                    (0..5).map(move |k| Vec3::new(2.0 + 0.15 * i as f64, 7.0, 0.9 + 0.3 * k as f64))
+                })
+                .collect();
+            // WHEN each fan is checked plainly and with a probe carried along the fan
+            let start = Node::new(a);
+            let plain: Vec<bool> = targets
+                .iter()
+                .map(|&t| {
+                    let q0 = world.queries.get();
+                    let ok = ck.valid(&Node::new(a), &Node::new(t));
+                    plain_queries += world.queries.get() - q0;
+                    ok
+                })
+                .collect();
+            let probe = Cell::new(None);
+            let probed: Vec<bool> = targets
+                .iter()
+                .map(|&t| {
+                    let q0 = world.queries.get();
+                    let ok = ck.valid_probed(&start, &Node::new(t), &probe);
+                    probed_queries += world.queries.get() - q0;
+                    ok
+                })
+                .collect();
+            // THEN every answer is the same
+            assert_eq!(plain, probed, "fan from {a}");
+            valid_count += plain.iter().filter(|&&v| v).count();
+            total += plain.len();
+        }
+        // ... the fans are not trivial, and the probes needed fewer queries
+        assert!(
+            valid_count > 0 && valid_count < total,
+            "{valid_count} of {total}"
+        );
+        assert!(
+            probed_queries < plain_queries,
+            "{probed_queries} >= {plain_queries}"
+        );
+    }
+
+    #[test]
+    fn given_moves_inside_a_free_ball_then_the_sphere_tracing_accepts_both_segments() {
+        // GIVEN points before the wall, each with its exact clearance, moved by δ with the bound
+        // clearance - δ, between neighbours 0.15 or 0.4 m away along the axes (towards the wall
+        // too)
+        let world = Window {
+            queries: Cell::new(0),
+        };
+        let b = bounds();
+        let ck = checker(&world, &b);
+        let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let (mut accepted, mut tried) = (0, 0);
+        for i in 0..20 {
+            for k in 0..10 {
+                let p = Node::new(Vec3::new(3.8 + 0.08 * i as f64, 3.7 + 0.07 * k as f64, 1.4));
+                let c = ck.clearance(&p);
+                // Towards the wall, and along it: the bound is tight, then loose.
+                let d = Vec3::new(0.02 * (i % 2) as f64, 0.03, 0.0) * (1.0 + (i % 4) as f64);
+                let q = Node {
+                    lb: c - d.length(),
+                    ..Node::new(p.p + d)
+                };
+                for (u, w) in axes.iter().zip(axes.iter().rev()) {
+                    for r in [0.15, 0.4] {
+                        let a = Node::new(q.p + *u * r);
+                        let e = Node::new(q.p + (*w + Vec3::Y) * (0.7 * r));
+                        tried += 1;
+                        // WHEN the free-ball test accepts the move
+                        if ck.inside_free_ball(&a, &q, &e) {
+                            accepted += 1;
+                            // THEN the full check with exact clearances accepts both segments
+                            assert!(ck.valid(&a, &Node::new(q.p)), "{} -> {}", a.p, q.p);
+                            assert!(ck.valid(&Node::new(q.p), &e), "{} -> {}", q.p, e.p);
+                        }
+                    }
+                }
+            }
+        }
+        // ... and it did accept some moves and declined others
+        assert!(accepted > 0 && accepted < tried, "{accepted} of {tried}");
+    }
+}
