@@ -144,6 +144,7 @@ impl<C: ClearanceQuery + ?Sized> Checker<'_, C> {
             self.clearance(a),
             b.p,
             || self.clearance(b),
+            b.clearance_bound(),
             self.margin,
             self.resolution,
         )
