@@ -239,8 +239,7 @@ fn given_different_seeds_when_planning_then_the_raw_paths_generally_differ() {
 }
 
 #[test]
-fn given_a_window_barely_wider_than_the_margin_when_shortcutting_seeds_1_to_20_then_the_taut_path_keeps_the_margin_and_is_shorter(
-) {
+fn given_a_tight_window_then_the_taut_shortcut_keeps_the_margin_for_seeds_1_to_20() {
     // GIVEN a wall across the room with one 0.8 m square window: at the 0.25 m margin only
     // 0.3 m of it is free, so the taut path runs along the window's edges at the margin
     let world = TestWorld::default()

@@ -1,13 +1,13 @@
 //! Deterministic shortcut simplification of a planned path.
 //!
 //! Greedy: from the current vertex, jump to the farthest later vertex whose straight segment
-//! is valid ([`segment_valid`](super::segment_valid), the same check RRT-Connect uses), and repeat from there; the
-//! whole pass is repeated until it removes nothing. [`shortcut`] then densifies the path and
-//! repeats the greedy pass on the dense points (like OMPL's `shortcutPath` on interpolated
-//! states), which pulls the path taut around the inflated obstacles: its corners end up at the
-//! margin from the obstacle edges they wrap around, the way the simplified OMPL paths of the
-//! thesis do. No random numbers are drawn, so the result depends only on the input path and
-//! the world.
+//! is valid ([`segment_valid`](super::segment_valid), the same check RRT-Connect uses), and
+//! repeat from there; the whole pass is repeated until it removes nothing. [`shortcut`] then
+//! densifies the path and repeats the greedy pass on the dense points (like OMPL's
+//! `shortcutPath` on interpolated states), which pulls the path taut around the inflated
+//! obstacles: its corners end up at the margin from the obstacle edges they wrap around, the
+//! way the simplified OMPL paths of the thesis do. No random numbers are drawn, so the result
+//! depends only on the input path and the world.
 
 use super::validity::segment_check_known;
 use super::{Bounds, ClearanceQuery};
@@ -20,8 +20,8 @@ pub fn path_length(path: &[Vec3]) -> f64 {
 }
 
 /// Taut shortcut of `path` (m): a path with the same first and last point whose every segment
-/// either passes [`segment_valid`](super::segment_valid) with `margin` (m) and `resolution` (m) or was already a
-/// segment of `path`, never longer than `path`.
+/// either passes [`segment_valid`](super::segment_valid) with `margin` (m) and `resolution` (m)
+/// or was already a segment of `path`, never longer than `path`.
 ///
 /// First the greedy vertex shortcut: from each kept vertex the farthest later vertex reachable
 /// by a valid straight segment is kept next (falling back to the next vertex when none is, so an
