@@ -293,8 +293,10 @@ fn dense_shortcut<C: ClearanceQuery + ?Sized>(
         let (mut good, mut step) = (1, 1);
         let mut bad = match corners.iter().copied().find(|&c| c > i + 1) {
             Some(c) if !valid(i, c) => c - i,
-            Some(c) => {
-                good = c - i;
+            start => {
+                if let Some(c) = start {
+                    good = c - i;
+                }
                 loop {
                     let j = i + good + step;
                     if j >= n {
@@ -308,18 +310,6 @@ fn dense_shortcut<C: ClearanceQuery + ?Sized>(
                     }
                 }
             }
-            None => loop {
-                let j = i + good + step;
-                if j >= n {
-                    break n - i;
-                }
-                if valid(i, j) {
-                    good += step;
-                    step *= 2;
-                } else {
-                    break good + step;
-                }
-            },
         };
         while bad - good > 1 {
             let mid = (good + bad) / 2;
