@@ -983,4 +983,129 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn given_a_body_beside_a_pole_or_a_building_corner_then_eta_min_is_the_footprint_distance() {
+        use rand::{RngExt, SeedableRng};
+        let half = Vec3::new(0.175, 0.15, 0.02);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        // GIVEN a pole (vertical cylinder, radius 0.1 m, 0..3 m high) and a yawed building
+        let pole = Primitive::Cylinder {
+            center: Vec3::new(0.0, 0.0, 1.5),
+            radius: 0.1,
+            half_height: 1.5,
+        };
+        let building = Primitive::Cuboid {
+            center: Vec3::new(0.0, 0.0, 1.5),
+            half: Vec3::new(1.0, 0.6, 1.5),
+            yaw: 0.4,
+        };
+        for _ in 0..2_000 {
+            // WHEN a level, yawed body is beside the pole at mid height
+            let yaw = rng.random_range(-3.0..3.0);
+            let rot = Quat::from_rotation_z(yaw);
+            let bearing: f64 = rng.random_range(-3.0..3.0);
+            let pos = Vec3::new(bearing.cos(), bearing.sin(), 0.0) * rng.random_range(0.35..2.0)
+                + Vec3::Z * rng.random_range(0.5..2.5);
+            let world = World::new(vec![Obstacle::new(
+                "pole",
+                vec![pole.clone()],
+                true,
+                Motion::Static,
+            )]);
+            let d = world.body_distance(pos, rot, half, 0.0).distance;
+            // THEN η_min is the distance from the pole's axis to the body's rectangle, less the
+            // radius, to rounding (GJK alone is good to about 1e-7 of the distance)
+            let local = rot.inverse() * (Vec3::new(0.0, 0.0, pos.z) - pos);
+            let gap =
+                Vec3::new(local.x.abs() - half.x, local.y.abs() - half.y, 0.0).max(Vec3::ZERO);
+            let want = gap.length() - 0.1;
+            assert!(want > 0.0);
+            assert!((d - want).abs() < 1e-12, "{d} against {want}");
+            // AND beside the building, tilted too, η_min agrees with GJK and with a dense
+            // sampling of the body's surface (an upper bound)
+            let tilt = rot
+                * Quat::from_rotation_x(rng.random_range(-0.4..0.4))
+                * Quat::from_rotation_y(rng.random_range(-0.4..0.4));
+            let corner = Vec3::new(
+                0.4f64.cos() * 1.0 - 0.4f64.sin() * 0.6,
+                0.4f64.sin() * 1.0 + 0.4f64.cos() * 0.6,
+                0.0,
+            );
+            let out = corner.normalize();
+            let p = corner
+                + out * rng.random_range(0.3..1.2)
+                + Vec3::new(-out.y, out.x, 0.0) * rng.random_range(-0.3..0.3)
+                + Vec3::Z * rng.random_range(0.5..2.5);
+            let world = World::new(vec![Obstacle::new(
+                "b",
+                vec![building.clone()],
+                true,
+                Motion::Static,
+            )]);
+            let d = world.body_distance(p, tilt, half, 0.0).distance;
+            let gjk = building.box_distance(Vec3::ZERO, half, p, tilt);
+            assert!(
+                (d - gjk).abs() <= 1e-5 * (1.0 + gjk.abs()),
+                "{d} against GJK {gjk}"
+            );
+            let mut sampled = f64::INFINITY;
+            for i in 0..=20 {
+                for j in 0..=20 {
+                    for k in [-1.0, 1.0] {
+                        let u = Vec3::new(
+                            half.x * (i as f64 / 10.0 - 1.0),
+                            half.y * (j as f64 / 10.0 - 1.0),
+                            half.z * k,
+                        );
+                        let q = p + tilt * u;
+                        sampled = sampled.min(building.signed_distance(q, Vec3::ZERO).distance);
+                    }
+                }
+            }
+            assert!(
+                d <= sampled + 1e-12,
+                "{d} above a sampled distance {sampled}"
+            );
+        }
+    }
+
+    #[test]
+    fn given_a_body_under_the_edge_of_a_table_top_then_eta_min_is_the_corner_gap() {
+        use rand::{RngExt, SeedableRng};
+        // GIVEN a yawed table top, 1.4 × 1.0 × 0.04 m at 0.73 m
+        let yaw: f64 = 0.3;
+        let top = Primitive::Cuboid {
+            center: Vec3::new(1.0, 2.0, 0.73),
+            half: Vec3::new(0.7, 0.5, 0.02),
+            yaw,
+        };
+        let world = World::new(vec![Obstacle::new(
+            "table",
+            vec![top],
+            true,
+            Motion::Static,
+        )]);
+        let half = Vec3::new(0.175, 0.15, 0.02);
+        let (c, s) = (yaw.cos(), yaw.sin());
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        for _ in 0..2_000 {
+            // WHEN the body, yawed with the table, is below and beside its long edge
+            let (gy, gz) = (rng.random_range(0.001..0.5), rng.random_range(0.001..0.5));
+            let x = rng.random_range(-0.5..0.5);
+            let local = Vec3::new(x, 0.5 + 0.15 + gy, -0.02 - 0.02 - gz);
+            let pos = Vec3::new(1.0, 2.0, 0.73)
+                + Vec3::new(
+                    c * local.x - s * local.y,
+                    s * local.x + c * local.y,
+                    local.z,
+                );
+            let d = world
+                .body_distance(pos, Quat::from_rotation_z(yaw), half, 0.0)
+                .distance;
+            // THEN η_min is the gap between the two edges, to rounding
+            let want = gy.hypot(gz);
+            assert!((d - want).abs() < 1e-12, "{d} against {want}");
+        }
+    }
 }

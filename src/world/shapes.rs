@@ -230,7 +230,8 @@ impl Primitive {
     /// distance is `min_B η_P`, between L and `U = η_P(x*)` at the box corner x* that attains
     /// L. Where that corner and the centre share P's nearest face (the usual case beside a
     /// wall or above a roof) U = L up to rounding: a gap below 1e-12 m returns U. Otherwise (an
-    /// edge, a corner or a cylinder's curved side nearest) GJK runs from the direction
+    /// edge, a corner or a cylinder's curved side nearest) the box is tried side-on
+    /// ([`Primitive::side_distance`]), and where that does not apply GJK runs from the direction
     /// −∇η_P(c), which is near the answer, instead of the centre-to-centre one. When L ≤ 0 (the
     /// two may overlap) this is [`Primitive::box_distance`] itself, so that penetration depths
     /// (EPA's, which depend on where GJK started) are unchanged.
@@ -277,6 +278,9 @@ impl Primitive {
         if upper - lower <= 1e-12 {
             return upper;
         }
+        if let Some(d) = self.side_distance(offset, half, pos, axes, cos_sin) {
+            return d;
+        }
         let p1 = Pose::from_parts(pos, rot);
         let dir = rot.inverse() * -n;
         match *self {
@@ -309,6 +313,184 @@ impl Primitive {
             Primitive::Sphere { .. } => self.box_distance(offset, half, pos, rot),
         }
     }
+}
+
+impl Primitive {
+    /// The exact distance (m) between a box (half extents `half`, centre `pos`, axes `axes`)
+    /// and this prism (a yawed cuboid along any of its axes, or a vertical cylinder, displaced
+    /// by `offset`), when the box lies within the prism's range along its axis and apart from
+    /// it; `None` otherwise (and for spheres).
+    ///
+    /// Within that range the distance of a point to the prism is the distance of its projection
+    /// to the prism's cross-section, so the box's distance is the distance between the box's
+    /// projection (the zonotope spanned by its projected half axes) and the cross-section: a
+    /// rectangle for a cuboid (polygon to polygon), a disc for a cylinder (axis point to
+    /// polygon, minus the radius). Beside building corners, door frames, table edges, poles and
+    /// trunks this replaces GJK and its relative tolerance with a closed form.
+    fn side_distance(
+        &self,
+        offset: Vec3,
+        half: Vec3,
+        pos: Vec3,
+        axes: &Mat3,
+        (c, s): (f64, f64),
+    ) -> Option<f64> {
+        let body = [
+            axes.x_axis * half.x,
+            axes.y_axis * half.y,
+            axes.z_axis * half.z,
+        ];
+        match *self {
+            Primitive::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                let centre = center + offset;
+                let reach: f64 = body.iter().map(|a| a.z.abs()).sum();
+                if pos.z - reach < centre.z - half_height || pos.z + reach > centre.z + half_height
+                {
+                    return None;
+                }
+                let footprint = Footprint::new([pos.x, pos.y], body.map(|a| [a.x, a.y]));
+                let d = point_polygon_distance([centre.x, centre.y], footprint.vertices())?;
+                (d - radius > 0.0).then_some(d - radius)
+            }
+            Primitive::Cuboid {
+                center, half: h, ..
+            } => {
+                // In the cuboid's frame (rotate by −yaw) the prism can be upright along any of
+                // its three axes: the box's distance is then the distance of the projections
+                // on the plane across that axis, if the box lies within the axis's range.
+                let to_local = |v: Vec3| [c * v.x + s * v.y, -s * v.x + c * v.y, v.z];
+                let q = to_local(pos - center - offset);
+                let a = body.map(to_local);
+                let h = [h.x, h.y, h.z];
+                for (k, u, v) in [(2, 0, 1), (0, 1, 2), (1, 2, 0)] {
+                    let reach: f64 = a.iter().map(|g| g[k].abs()).sum();
+                    if q[k].abs() + reach > h[k] {
+                        continue;
+                    }
+                    let footprint = Footprint::new([q[u], q[v]], a.map(|g| [g[u], g[v]]));
+                    let rect = [[-h[u], -h[v]], [h[u], -h[v]], [h[u], h[v]], [-h[u], h[v]]];
+                    return polygon_distance(footprint.vertices(), &rect);
+                }
+                None
+            }
+            Primitive::Sphere { .. } => None,
+        }
+    }
+}
+
+/// The projection of a box on a plane: the convex polygon (a zonotope of up to three
+/// generators, so up to six vertices, counter-clockwise) its points project onto.
+struct Footprint {
+    v: [[f64; 2]; 6],
+    n: usize,
+}
+
+impl Footprint {
+    /// The zonotope `centre + Σ tⱼ gⱼ`, tⱼ ∈ [−1, 1] (2-D, m).
+    fn new(centre: [f64; 2], generators: [[f64; 2]; 3]) -> Footprint {
+        // Generators turned into the upper half plane and sorted by angle; axes seen end-on
+        // (projection below 1e-12 m) add no edge.
+        let mut gens = [[0.0; 2]; 3];
+        let mut m = 0;
+        for mut v in generators {
+            if v[0] * v[0] + v[1] * v[1] <= 1e-24 {
+                continue;
+            }
+            if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
+                v = [-v[0], -v[1]];
+            }
+            gens[m] = v;
+            m += 1;
+        }
+        let g = &mut gens[..m];
+        // By angle: within the upper half plane, a comes first when a × b > 0.
+        g.sort_unstable_by(|a, b| 0.0f64.total_cmp(&(a[0] * b[1] - a[1] * b[0])));
+        let g = &*g;
+        let mut v = [[0.0; 2]; 6];
+        // Lowest vertex: the centre minus every generator; then +2g in angle order, then −2g.
+        let mut p = centre;
+        for q in g {
+            p = [p[0] - q[0], p[1] - q[1]];
+        }
+        let n = 2 * g.len();
+        for (k, q) in g.iter().chain(g.iter()).enumerate() {
+            v[k] = p;
+            let sign = if k < g.len() { 2.0 } else { -2.0 };
+            p = [p[0] + sign * q[0], p[1] + sign * q[1]];
+        }
+        Footprint { v, n }
+    }
+
+    fn vertices(&self) -> &[[f64; 2]] {
+        &self.v[..self.n]
+    }
+}
+
+/// Squared distance from point `p` to segment `a b` (2-D, m²).
+fn point_segment_2d(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let (px, py) = (p[0] - a[0], p[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        ((px * dx + py * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (ex, ey) = (px - t * dx, py - t * dy);
+    ex * ex + ey * ey
+}
+
+/// Distance (m) from `p` to the convex counter-clockwise polygon `poly` (at least 2 vertices),
+/// `None` when `p` is inside or on it.
+fn point_polygon_distance(p: [f64; 2], poly: &[[f64; 2]]) -> Option<f64> {
+    let n = poly.len();
+    if n < 2 {
+        return None;
+    }
+    let mut outside = false;
+    let mut best = f64::INFINITY;
+    for k in 0..n {
+        let (a, b) = (poly[k], poly[(k + 1) % n]);
+        let cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+        if cross < 0.0 {
+            outside = true;
+        }
+        best = best.min(point_segment_2d(p, a, b));
+    }
+    outside.then(|| best.sqrt())
+}
+
+/// Distance (m) between two disjoint convex counter-clockwise polygons, `None` when they touch
+/// or overlap (no edge normal of either separates them): for disjoint convex polygons the
+/// closest pair has a vertex of one on an edge of the other.
+fn polygon_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
+    if a.len() < 2 || b.len() < 2 {
+        return None;
+    }
+    let separates = |p: &[[f64; 2]], q: &[[f64; 2]]| {
+        (0..p.len()).any(|k| {
+            let (u, w) = (p[k], p[(k + 1) % p.len()]);
+            let normal = [w[1] - u[1], u[0] - w[0]]; // outward for counter-clockwise
+            q.iter()
+                .all(|v| normal[0] * (v[0] - u[0]) + normal[1] * (v[1] - u[1]) > 0.0)
+        })
+    };
+    if !(separates(a, b) || separates(b, a)) {
+        return None;
+    }
+    let mut best = f64::INFINITY;
+    for (p, q) in [(a, b), (b, a)] {
+        for &v in p {
+            for k in 0..q.len() {
+                best = best.min(point_segment_2d(v, q[k], q[(k + 1) % q.len()]));
+            }
+        }
+    }
+    Some(best.sqrt())
 }
 
 /// Signed distance (m) between two convex support-mapped shapes: GJK when they are apart, EPA
