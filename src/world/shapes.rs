@@ -188,14 +188,35 @@ impl Primitive {
                 let local = rot.inverse() * (center + offset - pos);
                 box_sdf(local, half).0 - radius
             }
+            Primitive::Cuboid { .. } | Primitive::Cylinder { .. } => {
+                self.gjk_box(offset, half, pos, rot, None, f64::MAX)
+            }
+        }
+    }
+
+    /// GJK (and EPA on overlap) between a box and this cuboid or cylinder (a sphere is not
+    /// passed here), from the first support direction `dir` (body frame; the centre-to-centre
+    /// one when `None`), stopping with `f64::INFINITY` once the distance is proven above `beat`.
+    fn gjk_box(
+        &self,
+        offset: Vec3,
+        half: Vec3,
+        pos: Vec3,
+        rot: Quat,
+        dir: Option<Vec3>,
+        beat: f64,
+    ) -> f64 {
+        let p1 = Pose::from_parts(pos, rot);
+        let body = Cuboid::new(half);
+        match *self {
             Primitive::Cuboid {
                 center,
                 half: h2,
                 yaw,
             } => {
-                let p1 = Pose::from_parts(pos, rot);
                 let p2 = Pose::from_parts(center + offset, Quat::from_rotation_z(yaw));
-                gjk_distance(&p1, &Cuboid::new(half), &p2, &Cuboid::new(h2))
+                let dir = dir.unwrap_or_else(|| p1.inv_mul(&p2).translation);
+                gjk_distance_from(&p1, &body, &p2, &Cuboid::new(h2), dir, beat)
             }
             Primitive::Cylinder {
                 center,
@@ -203,18 +224,21 @@ impl Primitive {
                 half_height,
             } => {
                 // parry's cylinder axis is y: rotate it onto world z.
-                let p1 = Pose::from_parts(pos, rot);
                 let p2 = Pose::from_parts(
                     center + offset,
                     Quat::from_rotation_x(std::f64::consts::FRAC_PI_2),
                 );
-                gjk_distance(
+                let dir = dir.unwrap_or_else(|| p1.inv_mul(&p2).translation);
+                gjk_distance_from(
                     &p1,
-                    &Cuboid::new(half),
+                    &body,
                     &p2,
                     &Cylinder::new(half_height, radius),
+                    dir,
+                    beat,
                 )
             }
+            Primitive::Sphere { .. } => f64::NAN,
         }
     }
 }
@@ -281,37 +305,7 @@ impl Primitive {
         if let Some(d) = self.side_distance(offset, half, pos, axes, cos_sin) {
             return d;
         }
-        let p1 = Pose::from_parts(pos, rot);
-        let dir = rot.inverse() * -n;
-        match *self {
-            Primitive::Cuboid {
-                center,
-                half: h2,
-                yaw,
-            } => {
-                let p2 = Pose::from_parts(center + offset, Quat::from_rotation_z(yaw));
-                gjk_distance_from(&p1, &Cuboid::new(half), &p2, &Cuboid::new(h2), dir, beat)
-            }
-            Primitive::Cylinder {
-                center,
-                radius,
-                half_height,
-            } => {
-                let p2 = Pose::from_parts(
-                    center + offset,
-                    Quat::from_rotation_x(std::f64::consts::FRAC_PI_2),
-                );
-                gjk_distance_from(
-                    &p1,
-                    &Cuboid::new(half),
-                    &p2,
-                    &Cylinder::new(half_height, radius),
-                    dir,
-                    beat,
-                )
-            }
-            Primitive::Sphere { .. } => self.box_distance(offset, half, pos, rot),
-        }
+        self.gjk_box(offset, half, pos, rot, Some(rot.inverse() * -n), beat)
     }
 }
 
@@ -494,16 +488,11 @@ fn polygon_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
 }
 
 /// Signed distance (m) between two convex support-mapped shapes: GJK when they are apart, EPA
-/// penetration depth (negative) when they overlap. The EPA buffers are kept per thread, so
-/// the query does not allocate once warmed up.
-fn gjk_distance<G1: SupportMap, G2: SupportMap>(p1: &Pose, s1: &G1, p2: &Pose, s2: &G2) -> f64 {
-    let dir = p1.inv_mul(p2).translation;
-    gjk_distance_from(p1, s1, p2, s2, dir, f64::MAX)
-}
-
-/// [`gjk_distance`] with GJK's first support direction `dir` given (in the frame of `p1`; from
-/// shape 1 towards shape 2, need not be unit), stopping with `f64::INFINITY` as soon as the
-/// distance is proven above `beat` (m; `f64::MAX` for no such bound).
+/// penetration depth (negative) when they overlap. The EPA buffers are kept per thread, so the
+/// query does not allocate once warmed up. GJK starts from the support direction `dir` (in the
+/// frame of `p1`; from shape 1 towards shape 2, need not be unit) and stops with
+/// `f64::INFINITY` as soon as the distance is proven above `beat` (m; `f64::MAX` for no such
+/// bound).
 fn gjk_distance_from<G1: SupportMap, G2: SupportMap>(
     p1: &Pose,
     s1: &G1,
