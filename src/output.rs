@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 pub mod folder;
 
-/// Header of `<controller>.csv`: the contract columns first, then extra columns.
+/// Header of `<controller>.csv`: the contract columns first, then extra columns
+/// ([`LogRow::COLUMNS`] joined by commas; each line holds [`LogRow::values`]).
 pub const CSV_HEADER: &str = "t,ref_x,ref_y,ref_z,x,y,z,vx,vy,vz,roll,pitch,yaw,thrust,tau_x,tau_y,tau_z,fr_x,fr_y,fr_z,eta_min,tracking_error,cbf_h,wx,wy,wz,fe_x,fe_y,fe_z,ground_clearance,cbf_active,cbf_slack,cbf_fallback,cbf_min_barrier";
 
 /// Why an output could not be written.
@@ -94,42 +95,7 @@ pub fn log_csv(log: &[LogRow]) -> String {
 fn csv_rows(s: &mut Vec<u8>, log: &[LogRow]) {
     let mut buf = zmij::Buffer::new();
     for r in log {
-        let v = [
-            r.t,
-            r.reference.x,
-            r.reference.y,
-            r.reference.z,
-            r.position.x,
-            r.position.y,
-            r.position.z,
-            r.velocity.x,
-            r.velocity.y,
-            r.velocity.z,
-            r.rpy.x,
-            r.rpy.y,
-            r.rpy.z,
-            r.thrust,
-            r.torque.x,
-            r.torque.y,
-            r.torque.z,
-            r.repulsive_force.x,
-            r.repulsive_force.y,
-            r.repulsive_force.z,
-            r.eta_min,
-            r.tracking_error,
-            r.cbf_h,
-            r.omega.x,
-            r.omega.y,
-            r.omega.z,
-            r.external_force.x,
-            r.external_force.y,
-            r.external_force.z,
-            r.ground_clearance,
-            f64::from(u8::from(r.cbf_active)),
-            r.cbf_slack,
-            f64::from(u8::from(r.cbf_fallback)),
-            r.cbf_min_barrier,
-        ];
+        let v = r.values();
         for (i, &x) in v.iter().enumerate() {
             if i > 0 {
                 s.push(b',');
@@ -276,6 +242,11 @@ fn push_f64(s: &mut Vec<u8>, x: f64, buf: &mut zmij::Buffer) {
 #[cfg(test)]
 mod number_text_tests {
     use super::*;
+
+    #[test]
+    fn the_csv_header_names_the_log_row_values_in_order() {
+        assert_eq!(CSV_HEADER, LogRow::COLUMNS.join(","));
+    }
 
     fn fast(x: f64) -> String {
         let mut s = Vec::new();

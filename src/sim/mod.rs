@@ -148,6 +148,88 @@ pub struct LogRow {
     pub cbf_min_barrier: f64,
 }
 
+impl LogRow {
+    /// Names of the row's values, in the order of [`LogRow::values`]: the columns of the flight
+    /// CSV (`crate::output::CSV_HEADER` is these names joined by commas) and of the Python log.
+    pub const COLUMNS: [&'static str; 34] = [
+        "t",
+        "ref_x",
+        "ref_y",
+        "ref_z",
+        "x",
+        "y",
+        "z",
+        "vx",
+        "vy",
+        "vz",
+        "roll",
+        "pitch",
+        "yaw",
+        "thrust",
+        "tau_x",
+        "tau_y",
+        "tau_z",
+        "fr_x",
+        "fr_y",
+        "fr_z",
+        "eta_min",
+        "tracking_error",
+        "cbf_h",
+        "wx",
+        "wy",
+        "wz",
+        "fe_x",
+        "fe_y",
+        "fe_z",
+        "ground_clearance",
+        "cbf_active",
+        "cbf_slack",
+        "cbf_fallback",
+        "cbf_min_barrier",
+    ];
+
+    /// The row's values in the order of [`LogRow::COLUMNS`], in their units (s, m, m/s, rad,
+    /// rad/s, N, N·m, m²); the flags as 0 or 1.
+    pub fn values(&self) -> [f64; 34] {
+        [
+            self.t,
+            self.reference.x,
+            self.reference.y,
+            self.reference.z,
+            self.position.x,
+            self.position.y,
+            self.position.z,
+            self.velocity.x,
+            self.velocity.y,
+            self.velocity.z,
+            self.rpy.x,
+            self.rpy.y,
+            self.rpy.z,
+            self.thrust,
+            self.torque.x,
+            self.torque.y,
+            self.torque.z,
+            self.repulsive_force.x,
+            self.repulsive_force.y,
+            self.repulsive_force.z,
+            self.eta_min,
+            self.tracking_error,
+            self.cbf_h,
+            self.omega.x,
+            self.omega.y,
+            self.omega.z,
+            self.external_force.x,
+            self.external_force.y,
+            self.external_force.z,
+            self.ground_clearance,
+            f64::from(u8::from(self.cbf_active)),
+            self.cbf_slack,
+            f64::from(u8::from(self.cbf_fallback)),
+            self.cbf_min_barrier,
+        ]
+    }
+}
+
 /// Where the closed loop takes its reference from, each control step: the fixed timing law
 /// of the offline plan by default ([`FixedReference`]); online re-timing and re-planning
 /// (`crate::replan`) implement it too.
