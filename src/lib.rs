@@ -36,6 +36,7 @@ pub mod experiment;
 pub mod generate;
 pub mod math;
 pub mod output;
+pub mod perception;
 pub mod planning;
 #[cfg(feature = "record")]
 pub mod record;

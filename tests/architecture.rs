@@ -2,18 +2,19 @@
 //! a module at the same layer or below, so no two modules import each other.
 //!
 //! The layers, bottom up, as the method reads: math, vehicle, planning, world, repulsion,
-//! safety, control, sim, replan, scene, experiment, record, output, generate, campaign, report. (The
+//! perception, safety, control, sim, replan, scene, experiment, record, output, generate, campaign, report. (The
 //! binary's `src/cli/` sits above them all and is not part of the library.)
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const LAYERS: [&str; 16] = [
+const LAYERS: [&str; 17] = [
     "math",
     "vehicle",
     "planning",
     "world",
     "repulsion",
+    "perception",
     "safety",
     "control",
     "sim",

@@ -338,7 +338,7 @@ pub struct SceneEntity {
     pub cylinders: Vec<CylinderPrimitive>,
     /// Lines.
     pub lines: Vec<LinePrimitive>,
-    /// Triangle lists (quadnav writes none).
+    /// Triangle lists (`foxglove.TriangleListPrimitive`: quadnav writes mesh obstacles so).
     pub triangles: Vec<serde_json::Value>,
     /// Text labels.
     pub texts: Vec<TextPrimitive>,

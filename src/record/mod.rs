@@ -310,6 +310,16 @@ fn add_part(e: &mut SceneEntity, part: &Primitive, color: Color) {
             top_scale: 1.0,
             color,
         }),
+        // A mesh: Foxglove's TriangleListPrimitive, vertices in the world at rest.
+        Primitive::Mesh(ref m) => e.triangles.push(serde_json::json!({
+            "pose": Pose::at(Vec3::ZERO),
+            "points": m.shape.vertices().iter()
+                .map(|v| serde_json::json!({"x": v.x, "y": v.y, "z": v.z}))
+                .collect::<Vec<_>>(),
+            "color": color,
+            "colors": [],
+            "indices": m.shape.indices().iter().flatten().collect::<Vec<_>>(),
+        })),
     }
 }
 

@@ -6,7 +6,8 @@
 //! - **Trigger "blocked"**: some point of the reference within `horizon_s` ahead (sampled every
 //!   0.1 s) has a clearance below `margin_m` to an obstacle that is sensed now (within
 //!   `sim.sensing_range_m` of the vehicle), seen through the sensor model, and unknown or
-//!   moving. Moving obstacles are predicted at constant sensed velocity to the instant the
+//!   moving; with a depth camera or a LiDAR, to a point of the local map (taken again every
+//!   0.1 s), known obstacles' points included. Moving obstacles are predicted at constant sensed velocity to the instant the
 //!   reference gets there.
 //! - **Trigger "held back"**: the governor's delay grew by more than `held_back_s` since the
 //!   last replan (the filter held the vehicle back that long).
@@ -15,7 +16,7 @@
 //!   at most `max_iterations`, margin raised to `margin_m + 0.05` m but below the start's
 //!   clearance) from the vehicle position to the goal; the obstacles are the
 //!   known ones at rest and the sensed ones at their sensed position, moving ones swept over
-//!   `horizon_s` at their sensed velocity. Planning is taken as instantaneous in simulated
+//!   `horizon_s` at their sensed velocity, or the map's points. Planning is taken as instantaneous in simulated
 //!   time; its wall time is measured and logged, and a plan slower than `max_planning_ms` is
 //!   flagged (`over_budget`) but still used, so that runs stay deterministic.
 //! - **Splice**: the new reference starts at the vehicle position and is flown at the old
@@ -24,6 +25,7 @@
 
 use super::{Governor, GovernorConfig};
 use crate::math::Vec3;
+use crate::perception::PointCloud;
 use crate::planning::{rrt_connect, Bounds, ClearanceQuery, PlannerConfig, RefPoint, Reference};
 use crate::sim::{ReferenceInput, ReferenceSource, ReplanCause, ReplanRecord};
 use crate::world::{SensedObstacle, World};
@@ -74,12 +76,17 @@ struct SensedWorld<'a> {
     world: &'a World,
     /// Sensed obstacles: index, displacement now (m), velocity (m/s).
     sensed: &'a [(usize, Vec3, Vec3)],
+    /// The map's points, with a depth camera or a LiDAR.
+    cloud: Option<&'a PointCloud>,
     horizon: f64,
 }
 
 impl ClearanceQuery for SensedWorld<'_> {
     fn clearance(&self, p: Vec3) -> f64 {
         let mut c = self.world.known().clearance(p);
+        if let Some(cloud) = self.cloud {
+            c = c.min(cloud.distance(p));
+        }
         for &(i, offset, v) in self.sensed {
             let ob = &self.world.obstacles[i];
             let steps = if v.length() > 0.0 { 6 } else { 0 };
@@ -115,6 +122,8 @@ pub struct Replanner {
     max_end: f64,
     events: Vec<ReplanEvent>,
     sensed: Vec<(usize, Vec3, Vec3)>,
+    /// The map's points as last taken (with a point sensor), and when (s).
+    cloud: Option<(PointCloud, f64)>,
 }
 
 impl std::fmt::Debug for Replanner {
@@ -155,6 +164,7 @@ impl Replanner {
             max_end,
             events: Vec::new(),
             sensed: Vec::new(),
+            cloud: None,
         }
     }
 
@@ -173,7 +183,10 @@ impl Replanner {
     fn sense(&mut self, sensed: &[SensedObstacle]) {
         self.sensed.clear();
         for o in sensed {
-            let ob = &self.world.obstacles[o.index];
+            // Map points (a point sensor) are no obstacle of the world: the cloud has them.
+            let Some(ob) = self.world.obstacles.get(o.index) else {
+                continue;
+            };
             if ob.known && !ob.motion.is_moving() {
                 continue;
             }
@@ -184,7 +197,8 @@ impl Replanner {
     /// Whether the reference within the horizon passes closer than the margin to a sensed
     /// obstacle (predicted at constant velocity).
     fn blocked(&self, t: f64) -> bool {
-        if self.sensed.is_empty() {
+        let cloud = self.cloud.as_ref().map(|c| &c.0).filter(|c| !c.is_empty());
+        if self.sensed.is_empty() && cloud.is_none() {
             return false;
         }
         let sigma = self.governor.path_time(t - self.t0);
@@ -192,6 +206,9 @@ impl Replanner {
         for k in 0..=n {
             let dt = k as f64 * 0.1;
             let q = self.reference.sample(sigma + dt).position;
+            if cloud.is_some_and(|c| c.distance(q) < self.cfg.margin_m) {
+                return true;
+            }
             for &(i, offset, v) in &self.sensed {
                 let ob = &self.world.obstacles[i];
                 for part in ob.parts() {
@@ -214,6 +231,7 @@ impl Replanner {
         let query = SensedWorld {
             world: &self.world,
             sensed: &self.sensed,
+            cloud: self.cloud.as_ref().map(|c| &c.0),
             horizon: self.cfg.horizon_s,
         };
         // Plan with more clearance than the trigger asks for, so that the new reference is not
@@ -265,6 +283,20 @@ impl ReferenceSource for Replanner {
             && self.governor.path_time(t - self.t0) < self.reference.duration();
         if can {
             self.sense(input.sensed);
+            if let Some(map) = input.map {
+                // The map's points, taken again at most every 0.1 s.
+                if self.cloud.as_ref().is_none_or(|c| t - c.1 >= 0.1) {
+                    // Points the known obstacles explain (within 0.15 m of one) are no news:
+                    // the planner has those obstacles already.
+                    let known = self.world.known();
+                    let news = map
+                        .points()
+                        .map(|m| m.position)
+                        .filter(|p| known.clearance(*p) > 0.15)
+                        .collect();
+                    self.cloud = Some((PointCloud::new(news), t));
+                }
+            }
             let cause = if self.total_delay() - self.delay_at_replan > self.cfg.held_back_s {
                 Some(ReplanCause::HeldBack)
             } else if self.blocked(t) {

@@ -22,7 +22,7 @@ const THREE_JS: &str = include_str!("assets/three-0.187.0.min.js");
 /// The viewer itself.
 const VIEWER_JS: &str = include_str!("assets/viewer.js");
 
-/// One convex part of an obstacle, at rest.
+/// One part of an obstacle, at rest.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum ViewerPart {
@@ -50,6 +50,13 @@ pub enum ViewerPart {
         radius: f64,
         /// Height (m).
         height: f64,
+    },
+    /// A triangle mesh: vertices (m, world at rest) and triangles (indices).
+    Mesh {
+        /// Vertices (m).
+        vertices: Vec<[f64; 3]>,
+        /// Triangles, counter-clockwise from outside.
+        triangles: Vec<[u32; 3]>,
     },
 }
 
@@ -235,6 +242,10 @@ fn part(p: &Primitive) -> ViewerPart {
             center: arr(center),
             radius,
             height: 2.0 * half_height,
+        },
+        Primitive::Mesh(ref m) => ViewerPart::Mesh {
+            vertices: m.shape.vertices().iter().map(|v| arr(*v)).collect(),
+            triangles: m.shape.indices().to_vec(),
         },
     }
 }

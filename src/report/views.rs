@@ -147,6 +147,10 @@ fn height(p: &Primitive) -> f64 {
         Primitive::Cuboid { half, .. } => 2.0 * half.z,
         Primitive::Sphere { radius, .. } => 2.0 * radius,
         Primitive::Cylinder { half_height, .. } => 2.0 * half_height,
+        Primitive::Mesh(ref m) => {
+            let (lo, hi) = m.shape.aabb();
+            hi.z - lo.z
+        }
     }
 }
 
@@ -179,7 +183,56 @@ pub(crate) fn footprint(p: &Primitive, d: Vec3) -> Vec<(f64, f64)> {
         Primitive::Cylinder { center, radius, .. } => {
             circle((center.x + d.x, center.y + d.y), radius, 40)
         }
+        Primitive::Mesh(ref m) => mesh_hull(m, d),
     }
+}
+
+/// The convex hull (x, y) of a mesh's vertices displaced by `d` (m): its footprint's outline
+/// (a mesh's own footprint may be concave; the views draw each mesh of a scene as its hull
+/// when its triangles are not drawn one by one, [`mesh_footprints`]).
+fn mesh_hull(m: &crate::world::Mesh, d: Vec3) -> Vec<(f64, f64)> {
+    let mut pts: Vec<(f64, f64)> = m
+        .shape
+        .vertices()
+        .iter()
+        .map(|v| (v.x + d.x, v.y + d.y))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    // Andrew's monotone chain.
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// The footprints (x, y) of a mesh's upward- or downward-facing triangles displaced by `d`
+/// (m): together they cover its footprint exactly, concave or not.
+pub(crate) fn mesh_footprints(m: &crate::world::Mesh, d: Vec3) -> Vec<Vec<(f64, f64)>> {
+    m.shape
+        .triangles()
+        .filter(|t| (t[1] - t[0]).cross(t[2] - t[0]).z > 0.0)
+        .map(|t| t.iter().map(|v| (v.x + d.x, v.y + d.y)).collect())
+        .collect()
 }
 
 /// Fills and outlines one obstacle's footprint at displacement `d`; parts are shaded by how tall
@@ -193,6 +246,18 @@ pub(crate) fn draw_footprint<DB: DrawingBackend>(
 ) -> DrawResult {
     let colour = if ob.known { KNOWN } else { UNKNOWN };
     for part in ob.parts() {
+        if let Primitive::Mesh(m) = part {
+            // A mesh: its upward faces, which tile its footprint (concave ones too).
+            let alpha = (0.12 + 0.6 * height(part) / z_span.max(1e-6)).clamp(0.12, 0.72) * fade;
+            chart
+                .draw_series(
+                    mesh_footprints(m, d)
+                        .into_iter()
+                        .map(|tri| Polygon::new(tri, colour.mix(alpha).filled())),
+                )
+                .msg()?;
+            continue;
+        }
         let poly = footprint(part, d);
         let alpha = (0.12 + 0.6 * height(part) / z_span.max(1e-6)).clamp(0.12, 0.72) * fade;
         let mut outline = poly.clone();
@@ -681,6 +746,11 @@ fn faces(p: &Primitive, d: Vec3) -> Vec<Vec<Vec3>> {
             }
             out
         }
+        Primitive::Mesh(ref m) => m
+            .shape
+            .triangles()
+            .map(|t| t.iter().map(|v| *v + d).collect())
+            .collect(),
         Primitive::Sphere { center, radius } => {
             let c = center + d;
             let (nl, nm) = (6, 12);

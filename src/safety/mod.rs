@@ -9,6 +9,7 @@
 
 pub mod filter;
 pub mod monitor;
+pub mod points;
 pub mod qp;
 pub mod sensing;
 

@@ -11,10 +11,12 @@
 //! monitor and the contact detector never see this model: they use the truth.
 
 use crate::math::{Mat3, Vec3};
+use crate::perception::{DepthConfig, LidarConfig, MapConfig, PointSensorConfig, SensorModel};
 use crate::world::{Motion, Primitive, SensedObstacle, World};
 use serde::{Deserialize, Serialize};
 
-/// `[sensing]`: latency and noise of the obstacle data (defaults: exact, no latency).
+/// `[sensing]`: the sensor model and the latency and noise of the obstacle data (defaults:
+/// the oracle, exact, no latency).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensingConfig {
@@ -24,6 +26,16 @@ pub struct SensingConfig {
     pub position_noise_m: f64,
     /// Standard deviation of the sensed obstacle velocity, per axis (m/s). Default 0.
     pub velocity_noise_mps: f64,
+    /// Which sensor the controllers, the filter and the replanner see through: `oracle`
+    /// (every obstacle in range, exactly, as above), `depth` or `lidar` (points by ray
+    /// casting, through the local map: `crate::perception`). Default `oracle`.
+    pub model: SensorModel,
+    /// The depth camera of `model = "depth"` (`[sensing.depth]`).
+    pub depth: DepthConfig,
+    /// The LiDAR of `model = "lidar"` (`[sensing.lidar]`).
+    pub lidar: LidarConfig,
+    /// The local map and the visibility bound of the point sensors (`[sensing.map]`).
+    pub map: MapConfig,
 }
 
 impl Default for SensingConfig {
@@ -32,14 +44,32 @@ impl Default for SensingConfig {
             latency_s: 0.0,
             position_noise_m: 0.0,
             velocity_noise_mps: 0.0,
+            model: SensorModel::Oracle,
+            depth: DepthConfig::default(),
+            lidar: LidarConfig::default(),
+            map: MapConfig::default(),
         }
     }
 }
 
 impl SensingConfig {
-    /// True when the sensed data equals the truth.
+    /// True when the sensed data equals the truth (the oracle without latency or noise).
     pub fn is_exact(&self) -> bool {
-        self.latency_s == 0.0 && self.position_noise_m == 0.0 && self.velocity_noise_mps == 0.0
+        self.model == SensorModel::Oracle
+            && self.latency_s == 0.0
+            && self.position_noise_m == 0.0
+            && self.velocity_noise_mps == 0.0
+    }
+
+    /// The point sensor's part of the config (for `crate::perception::PointSensor::new`).
+    pub fn point_sensor(&self) -> PointSensorConfig<'_> {
+        PointSensorConfig {
+            model: self.model,
+            depth: &self.depth,
+            lidar: &self.lidar,
+            map: &self.map,
+            latency_s: self.latency_s,
+        }
     }
 }
 
@@ -139,6 +169,7 @@ pub fn primitive_hessian(prim: &Primitive, p: Vec3, offset: Vec3) -> Mat3 {
                 Mat3::ZERO
             }
         }
+        Primitive::Mesh(ref m) => m.shape.hessian(p - offset),
     }
 }
 

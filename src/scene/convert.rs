@@ -104,6 +104,7 @@ fn shape_fields(shape: &str) -> Option<&'static [&'static str]> {
         "cylinder" => &["center", "radius", "height"],
         "box_with_hole" => &["center", "size", "yaw_deg", "hole_size", "hole_center"],
         "compound" => &["parts"],
+        "mesh" => &["file", "vertices", "triangles", "scale", "center", "yaw_deg"],
         _ => return None,
     })
 }
@@ -118,6 +119,10 @@ fn present_fields(o: &ObstacleSpec) -> Vec<&'static str> {
         ("hole_size", o.hole_size.is_some()),
         ("hole_center", o.hole_center.is_some()),
         ("parts", o.parts.is_some()),
+        ("file", o.file.is_some()),
+        ("vertices", o.vertices.is_some()),
+        ("triangles", o.triangles.is_some()),
+        ("scale", o.scale.is_some()),
     ]
     .into_iter()
     .filter(|(_, p)| *p)
@@ -168,7 +173,7 @@ fn shape_primitives(
             f,
             format!("{field}.shape"),
             format!(
-                "`{}` is not a shape (allowed: box, sphere, cylinder, box_with_hole, compound)",
+                "`{}` is not a shape (allowed: box, sphere, cylinder, box_with_hole, mesh, compound)",
                 o.shape
             ),
         )
@@ -312,6 +317,7 @@ fn shape_primitives(
             }
             hole_parts(center, size, yaw.to_radians(), (y0, y1), (z0, z1), out);
         }
+        "mesh" => out.push(mesh_primitive(f, field, o)?),
         "compound" => {
             let parts = o.parts.as_ref().ok_or_else(|| required("parts"))?;
             if parts.is_empty() || parts.len() > PARTS_MAX {
@@ -329,7 +335,7 @@ fn shape_primitives(
                     return Err(invalid(
                         f,
                         format!("{field}.parts[{j}].shape"),
-                        "a part cannot itself be a compound (allowed: box, sphere, cylinder, box_with_hole)",
+                        "a part cannot itself be a compound (allowed: box, sphere, cylinder, box_with_hole, mesh)",
                     ));
                 }
                 shape_primitives(f, &format!("{field}.parts[{j}]"), p, false, out)?;
@@ -338,6 +344,126 @@ fn shape_primitives(
         _ => unreachable!("shape checked above"),
     }
     Ok(())
+}
+
+/// The path of a mesh file named in scene file `scene_file`: `builtin:NAME` as it is, an
+/// absolute path as it is, a relative one from the scene file's folder (when the scene is a
+/// file; from the working folder otherwise).
+fn mesh_path(scene_file: &str, file: &str) -> String {
+    let p = std::path::Path::new(file);
+    if file.starts_with("builtin:") || p.is_absolute() {
+        return file.to_string();
+    }
+    let scene = std::path::Path::new(scene_file);
+    match scene.parent() {
+        Some(dir) if scene.is_file() && !dir.as_os_str().is_empty() => {
+            dir.join(p).to_string_lossy().into_owned()
+        }
+        _ => file.to_string(),
+    }
+}
+
+/// A `shape = "mesh"` obstacle or part: its file (or inline vertices and triangles), scaled,
+/// yawed and moved; every problem named by its field.
+fn mesh_primitive(f: &str, field: &str, o: &ObstacleSpec) -> Result<Primitive, SceneError> {
+    use crate::world::mesh::{read_mesh_file, Mesh, MeshSource, TriMesh, MESH_TRIANGLES_MAX};
+    let scale = o.scale.unwrap_or([1.0; 3]);
+    check_range(
+        f,
+        &format!("{field}.scale"),
+        &scale,
+        |x| x > 0.0 && x <= SIZE_MAX_M,
+        &format!("> 0 and <= {SIZE_MAX_M} per axis"),
+    )?;
+    let center = o.center.unwrap_or([0.0; 3]);
+    check_range(
+        f,
+        &format!("{field}.center"),
+        &center,
+        |x| x.abs() <= COORD_MAX_M,
+        &format!("finite with |x| <= {COORD_MAX_M} m"),
+    )?;
+    let yaw = o.yaw_deg.unwrap_or(0.0);
+    check_range(
+        f,
+        &format!("{field}.yaw_deg"),
+        &[yaw],
+        |x| x.abs() <= 360.0,
+        "in [-360, 360] deg",
+    )?;
+    let (scale, center, yaw) = (vec3(scale), vec3(center), yaw.to_radians());
+    let (source, raw, tris, what) = match (&o.file, &o.vertices, &o.triangles) {
+        (Some(file), None, None) => {
+            let path = mesh_path(f, file);
+            let (v, t) = read_mesh_file(&path)
+                .map_err(|e| invalid(f, format!("{field}.file"), e.to_string()))?;
+            let source = MeshSource::File {
+                file: path,
+                scale,
+                center,
+                yaw,
+            };
+            (source, v, t, "file")
+        }
+        (None, Some(v), Some(t)) => {
+            let mut tris = Vec::with_capacity(t.len());
+            for (k, tri) in t.iter().enumerate() {
+                if tri.iter().any(|&i| i >= v.len() as u64) {
+                    return Err(invalid(
+                        f,
+                        format!("{field}.triangles[{k}]"),
+                        format!(
+                            "{tri:?} refers to a vertex that does not exist (there are {}                              vertices, indexed from 0)",
+                            v.len()
+                        ),
+                    ));
+                }
+                tris.push(tri.map(|i| i as u32));
+            }
+            // Written back as placed vertices, without the transform.
+            (
+                MeshSource::Inline,
+                v.iter().copied().map(vec3).collect(),
+                tris,
+                "vertices",
+            )
+        }
+        (None, None, _) => {
+            return Err(invalid(
+                f,
+                format!("{field}.file"),
+                "is required for shape `mesh` (or give `vertices` and `triangles`)",
+            ))
+        }
+        (None, Some(_), None) => {
+            return Err(invalid(
+                f,
+                format!("{field}.triangles"),
+                "is required with `vertices`",
+            ))
+        }
+        (Some(_), _, _) => {
+            return Err(invalid(
+                f,
+                format!("{field}.file"),
+                "give either `file` or `vertices` and `triangles`, not both",
+            ))
+        }
+    };
+    let placed = Mesh::place(&raw, scale, center, yaw);
+    for (index, v) in placed.iter().enumerate() {
+        if v.is_finite() && v.abs().max_element() > COORD_MAX_M {
+            let e = crate::world::MeshError::OutOfRange {
+                index,
+                value: v.to_array(),
+                max: COORD_MAX_M,
+            };
+            return Err(invalid(f, format!("{field}.{what}"), e.to_string()));
+        }
+    }
+    let shape = TriMesh::new(&placed, &tris, MESH_TRIANGLES_MAX)
+        .map_err(|e| invalid(f, format!("{field}.{what}"), e.to_string()))?;
+    Ok(Primitive::Mesh(std::sync::Arc::new(Mesh { source, shape })))
 }
 
 /// A box with a rectangular through-hole along its x axis, as up to four boxes (left, right,
@@ -516,6 +642,33 @@ fn primitive_spec(p: &Primitive) -> ObstacleSpec {
             radius: Some(radius),
             height: Some(half_height * 2.0),
             ..Default::default()
+        },
+        Primitive::Mesh(ref m) => match &m.source {
+            crate::world::MeshSource::File {
+                file,
+                scale,
+                center,
+                yaw,
+            } => ObstacleSpec {
+                shape: "mesh".into(),
+                file: Some(file.clone()),
+                scale: (*scale != Vec3::ONE).then(|| scale.to_array()),
+                center: (*center != Vec3::ZERO).then(|| center.to_array()),
+                yaw_deg: (*yaw != 0.0).then(|| exact_degrees(*yaw)),
+                ..Default::default()
+            },
+            crate::world::MeshSource::Inline => ObstacleSpec {
+                shape: "mesh".into(),
+                vertices: Some(m.shape.vertices().iter().map(|v| v.to_array()).collect()),
+                triangles: Some(
+                    m.shape
+                        .indices()
+                        .iter()
+                        .map(|t| t.map(|i| i as u64))
+                        .collect(),
+                ),
+                ..Default::default()
+            },
         },
     }
 }

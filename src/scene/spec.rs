@@ -93,15 +93,16 @@ pub struct ObstacleSpec {
     /// Name (defaults to `obstacle-N`). Only on top-level obstacles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
-    /// `box`, `sphere`, `cylinder`, `box_with_hole` or `compound`.
+    /// `box`, `sphere`, `cylinder`, `box_with_hole`, `mesh` or `compound`.
     pub shape: String,
-    /// Centre (m): box and box_with_hole centre, sphere centre, cylinder axis midpoint.
+    /// Centre (m): box and box_with_hole centre, sphere centre, cylinder axis midpoint, where a
+    /// mesh's origin goes (default `[0, 0, 0]` for a mesh).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub center: Option<[f64; 3]>,
     /// Box size `[x, y, z]` (m) (box, box_with_hole).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub size: Option<[f64; 3]>,
-    /// Yaw about z (deg) (box, box_with_hole). Default 0.
+    /// Yaw about z (deg) (box, box_with_hole, mesh). Default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub yaw_deg: Option<f64>,
     /// Radius (m) (sphere, cylinder).
@@ -121,6 +122,21 @@ pub struct ObstacleSpec {
     /// Parts of a compound (each a box, sphere, cylinder or box_with_hole).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parts: Option<Vec<ObstacleSpec>>,
+    /// Mesh file (mesh): `.obj` or `.stl`, relative to the scene file's folder, or
+    /// `builtin:NAME` for a mesh quadnav ships. Either this or `vertices` and `triangles`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Mesh vertices (m, before `scale`, `yaw_deg` and `center`) (mesh, without `file`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<Vec<[f64; 3]>>,
+    /// Mesh triangles: three indices into `vertices` each, counter-clockwise seen from
+    /// outside (mesh, without `file`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub triangles: Option<Vec<[u64; 3]>>,
+    /// Scale of a mesh per axis (dimensionless), applied before the yaw and the move to
+    /// `center`. Default `[1, 1, 1]` (mesh).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<[f64; 3]>,
     /// Whether the planner knows the obstacle. Default true. Only on top-level obstacles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub known: Option<bool>,

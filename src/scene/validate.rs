@@ -725,6 +725,9 @@ fn sensing(c: &SensingConfig, ck: &mut Checks) {
             ck.push(name, format!("must be in [0, {max}], got {v}"));
         }
     }
+    crate::perception::config::check(&c.depth, &c.lidar, &c.map, &mut |field, message| {
+        ck.push(field, message)
+    });
 }
 
 /// `[governor]`: the path-parameter governor ([`GovernorConfig`]).
@@ -862,6 +865,27 @@ fn primitive(p: &Primitive, f: &str, ck: &mut Checks) {
                 SIZE_MAX_M,
                 "m",
             );
+        }
+        // A mesh built in code: its triangles were checked when it was made (finite,
+        // indices valid, within the triangle budget); its extent is checked here.
+        Primitive::Mesh(ref m) => {
+            let (lo, hi) = m.shape.aabb();
+            ck.magnitude(
+                &format!("{f}.vertices"),
+                &[lo.to_array(), hi.to_array()].concat(),
+                COORD_MAX_M,
+                "m",
+            );
+            let n = m.shape.triangle_count();
+            if n > crate::world::mesh::MESH_TRIANGLES_MAX {
+                ck.push(
+                    format!("{f}.triangles"),
+                    format!(
+                        "has {n} triangles, more than the budget of {}",
+                        crate::world::mesh::MESH_TRIANGLES_MAX
+                    ),
+                );
+            }
         }
     }
 }

@@ -43,6 +43,9 @@ pub struct ReferenceInput<'a> {
     /// The obstacles the vehicle senses now (through the scene's sensor model), as the
     /// controller gets them.
     pub sensed: &'a [SensedObstacle],
+    /// The local map of sensed points, with a depth camera or a LiDAR (`None` with the
+    /// oracle, whose obstacles are in `sensed`).
+    pub map: Option<&'a crate::perception::LocalMap>,
 }
 
 /// Why an online replan was made.

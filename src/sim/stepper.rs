@@ -17,10 +17,14 @@ use super::{external_force, Flight, FlightOptions, LogRow, Mission, ReferenceInp
 use super::{ReferenceSource, Summary};
 use crate::control::{ControlError, ControlInput, Controller, SensingRequest};
 use crate::math::{Vec3, E3};
+use crate::perception::{NearPoint, PointSensor, SensorModel};
 use crate::safety::{cbf, FilterReport, SensedPrimitive, Sensor};
 use crate::vehicle::{rk4_step, Input, Mixer, State};
 use crate::world::{BodyDistance, BodyPose, QueryScratch, SensedObstacle};
 use std::fmt;
+
+/// Largest yaw rate (rad/s) of a vehicle that faces its motion.
+pub const FACING_RATE: f64 = 1.5;
 
 /// Why a flight counts as diverged: the closed loop stops there.
 #[derive(Clone, Debug, PartialEq)]
@@ -177,6 +181,16 @@ pub struct Stepper {
     sensor: Option<Sensor>,
     /// The same model for the primitives a controller asks for, with its prediction lead.
     primitive_sensor: Sensor,
+    /// The depth camera or LiDAR with its map (`[sensing] model`), instead of the oracle.
+    points: Option<PointSensor>,
+    /// Rows from the map's points (scratch).
+    near: Vec<NearPoint>,
+    /// The frontier's distance of this step (m), when the visibility bound applies.
+    frontier: Option<f64>,
+    /// Yaw reference (rad) of the last step when the vehicle faces its motion.
+    facing: Option<f64>,
+    /// What the point sensor saw against the truth.
+    belief: super::summary::PerceptionSummary,
     request: SensingRequest,
     mixer: Option<Mixer>,
     state: State,
@@ -229,10 +243,15 @@ impl Stepper {
             half: mission.vehicle.body_half(),
             goal: reference.goal(),
             options: *options,
-            sensor: (!mission.sensing.is_exact())
+            sensor: (mission.sensing.model == SensorModel::Oracle && !mission.sensing.is_exact())
                 .then(|| Sensor::new(mission.sensing.clone(), mission.seed)),
             primitive_sensor: Sensor::new(mission.sensing.clone(), mission.seed)
                 .with_lead(request.lead_s),
+            points: PointSensor::new(&mission.sensing.point_sensor(), mission.world, mission.seed),
+            near: Vec::new(),
+            frontier: None,
+            facing: None,
+            belief: super::summary::PerceptionSummary::new(mission.sensing.model),
             request,
             mixer: sim.rotor_mixer(),
             state: State::at_rest(reference.start(), start.yaw),
@@ -263,7 +282,10 @@ impl Stepper {
         // only the summary does, which changes only at a contact (η_min <= 0) or a new minimum:
         // the exact body-box distance is skipped when its lower bound shows neither can happen
         // (1 nm of slack for rounding), and the summary stays bit-identical.
-        let exact_below = if self.options.keep_log || self.options.exact_every_step {
+        let exact_below = if self.options.keep_log
+            || self.options.exact_every_step
+            || self.points.is_some()
+        {
             f64::INFINITY
         } else {
             self.acc.min_eta().max(0.0) + 1e-9
@@ -281,7 +303,9 @@ impl Stepper {
             &mut self.sensed,
             &mut self.scratch,
         );
-        if let Some(sensor) = &self.sensor {
+        if self.points.is_some() {
+            self.sense_points(mission, t, range);
+        } else if let Some(sensor) = &self.sensor {
             sensor.sense_obstacles(
                 mission.world,
                 self.state.position,
@@ -290,7 +314,7 @@ impl Stepper {
                 &mut self.sensed,
             );
         }
-        if self.request.primitives > 0 {
+        if self.request.primitives > 0 && self.points.is_none() {
             self.primitive_sensor.sense_primitives(
                 mission.world,
                 self.state.position,
@@ -304,6 +328,53 @@ impl Stepper {
         if self.clearance > 0.02 {
             self.airborne = true;
         }
+    }
+
+    /// Senses through the point sensor: a scan when one is due, the map's nearest points as
+    /// the obstacles and (for a controller that asks) the barrier rows, with the frontier of
+    /// the observed free space; the believed clearance against the true η_min.
+    fn sense_points(&mut self, mission: &Mission<'_>, t: f64, range: f64) {
+        let Some(points) = self.points.as_mut() else {
+            return;
+        };
+        let (p, q) = (self.state.position, self.state.attitude);
+        points.update(mission.world, p, q, t);
+        points.obstacles(p, t, range, &mut self.sensed);
+        let believed = points.believed_clearance(p, q, self.half);
+        self.belief.record(believed, self.body.distance, range, points.map().len());
+        self.frontier = None;
+        if self.request.primitives > 0 {
+            let max = self.request.primitives;
+            points.rows(p, t, range, max, &mut self.near);
+            if let Some(f) = points.frontier(p, self.state.velocity, t) {
+                self.frontier = Some(f.distance);
+                self.near.push(f);
+                self.near
+                    .sort_by(|a, b| a.distance.total_cmp(&b.distance));
+                self.near.truncate(max);
+            }
+            self.primitives.clear();
+            crate::safety::points::point_rows(&self.near, &mut self.primitives);
+        }
+    }
+
+    /// The reference yaw turned to face the direction the reference moves in (for a forward
+    /// camera, `[sensing.depth] face_motion`), at most [`FACING_RATE`] rad/s, kept while the
+    /// reference stands still.
+    fn face(&mut self, r: &mut crate::planning::RefPoint) {
+        let v = Vec3::new(r.velocity.x, r.velocity.y, 0.0);
+        let last = self.facing.unwrap_or(r.yaw);
+        let want = if v.length() > 1e-6 {
+            v.y.atan2(v.x)
+        } else {
+            last
+        };
+        let step = FACING_RATE * self.dt_c;
+        let diff = crate::math::wrap_angle(want - last).clamp(-step, step);
+        let yaw = crate::math::wrap_angle(last + diff);
+        r.yaw = yaw;
+        r.yaw_rate = diff / self.dt_c;
+        self.facing = Some(yaw);
     }
 
     /// One control step: the reference and the command at the current state, the step's
@@ -323,12 +394,16 @@ impl Stepper {
         let k = self.k;
         let t = self.t();
         let dt_c = self.dt_c;
-        let r = source.sample(&ReferenceInput {
+        let mut r = source.sample(&ReferenceInput {
             t,
             state: &self.state,
             filter: self.last_filter.as_ref(),
             sensed: &self.sensed,
+            map: self.points.as_ref().map(|p| p.map()),
         });
+        if self.points.as_ref().is_some_and(|p| p.face_motion()) {
+            self.face(&mut r);
+        }
         let n_ctrl = ((source.end_time() + sim.settle_time_s) / dt_c)
             .round()
             .clamp(k as f64, self.n_max as f64) as usize;
@@ -393,6 +468,13 @@ impl Stepper {
             }),
             cbf_correction: cmd.filter.map_or(Vec3::ZERO, |f| f.correction),
         };
+        if let (Some(f), Some(d)) = (cmd.filter, self.frontier) {
+            // The visibility row bound the command: the filter acted and the frontier was the
+            // nearest of its rows.
+            if f.active && self.near.first().is_some_and(|n| n.distance >= d) {
+                self.belief.visibility_limited_s += dt_c;
+            }
+        }
         self.last_filter = cmd.filter;
         self.acc
             .record(&row, self.body.obstacle, self.airborne, dt_c);
@@ -434,6 +516,11 @@ impl Stepper {
     pub fn finish(self, source: &dyn ReferenceSource) -> Flight {
         let mut summary = self.acc.finish(&self.state, self.goal, source.replans());
         summary.replan_events = source.events();
+        if let Some(p) = &self.points {
+            let mut belief = self.belief.clone();
+            belief.scans = p.scans_taken();
+            summary.perception = Some(belief);
+        }
         Flight {
             log: self.log,
             summary,

@@ -117,6 +117,64 @@ pub struct Summary {
     pub replans: usize,
     /// Every online replan attempt: time, cause, planning time, new length.
     pub replan_events: Vec<super::ReplanRecord>,
+    /// What a depth camera or LiDAR saw against the truth (absent with the oracle).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub perception: Option<PerceptionSummary>,
+}
+
+/// Belief against truth of a flight with a point sensor (`summary.json`'s `perception`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[non_exhaustive]
+pub struct PerceptionSummary {
+    /// The sensor model (`depth` or `lidar`).
+    pub model: String,
+    /// Scans taken.
+    pub scans: u64,
+    /// Smallest clearance the vehicle believed it had (m): the body box's distance to the
+    /// nearest map point within the sensing range (null when it never saw a point there).
+    pub min_sensed_clearance_m: Option<f64>,
+    /// Control steps at which the believed clearance exceeded the true η_min by more than
+    /// 5 cm while the true nearest obstacle was within the sensing range: the map made the
+    /// world look emptier than it was.
+    pub overestimate_steps: usize,
+    /// Time (s) the visibility bound held the vehicle back: the filter acted with the
+    /// frontier of the observed free space as its nearest row (the vehicle slowed for space
+    /// it had not seen).
+    pub visibility_limited_s: f64,
+    /// Most points the map held at once.
+    pub max_map_points: usize,
+}
+
+/// Overestimates of the clearance by more than this (m) are counted.
+pub const OVERESTIMATE_M: f64 = 0.05;
+
+impl PerceptionSummary {
+    /// Nothing seen yet, with `model`.
+    pub fn new(model: crate::perception::SensorModel) -> Self {
+        PerceptionSummary {
+            model: model.name().to_string(),
+            scans: 0,
+            min_sensed_clearance_m: None,
+            overestimate_steps: 0,
+            visibility_limited_s: 0.0,
+            max_map_points: 0,
+        }
+    }
+
+    /// Records one step: the believed clearance (m, +∞ for none), the true η_min (m), the
+    /// sensing range (m) and the map's size.
+    pub fn record(&mut self, believed: f64, eta_min: f64, range: f64, points: usize) {
+        if believed.is_finite() {
+            let m = self.min_sensed_clearance_m.get_or_insert(believed);
+            *m = m.min(believed);
+        }
+        if eta_min < range && believed.min(range) - eta_min > OVERESTIMATE_M {
+            self.overestimate_steps += 1;
+        }
+        self.max_map_points = self.max_map_points.max(points);
+    }
 }
 
 fn divergence_message<S: serde::Serializer>(
@@ -217,6 +275,7 @@ impl Accumulator {
                 min_barrier: None,
                 replans: 0,
                 replan_events: Vec::new(),
+                perception: None,
             },
             names: m.world.obstacles.iter().map(|o| o.name.clone()).collect(),
             mass_g: m.vehicle.hover_thrust(),

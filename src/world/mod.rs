@@ -8,13 +8,18 @@
 //! [`KnownWorld`] also a uniform grid of candidate lists) and only then the exact analytic
 //! distance, so a query costs tens of nanoseconds even among 60 obstacles.
 
+pub mod bvh;
 pub mod known;
+pub mod mesh;
 pub mod motion;
 pub mod obstacle;
 pub mod query;
+pub mod raycast;
 pub mod shapes;
 
 pub use known::KnownWorld;
+pub use mesh::{Mesh, MeshError, MeshSource, TriMesh};
+pub use raycast::{RayHit, RayScene};
 pub use motion::Motion;
 pub use obstacle::Obstacle;
 pub use query::{BodyDistance, BodyPose, QueryScratch, SensedObstacle};

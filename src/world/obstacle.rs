@@ -1,10 +1,11 @@
-//! Obstacles: unions of convex primitives moving as one rigid translation, with the per-part
+//! Obstacles: unions of primitives (convex ones and triangle meshes) moving as one rigid translation, with the per-part
 //! data the queries use (bounding boxes, the yaw's cosine and sine, an enclosing sphere).
 
 use super::{Motion, Primitive, SignedDistance};
 use crate::math::Vec3;
 
-/// One obstacle: a union of convex primitives that moves as one rigid translation.
+/// One obstacle: a union of primitives (convex ones and meshes) that moves as one rigid
+/// translation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Obstacle {
     /// Name from the scene file (used in logs and errors).

@@ -1,7 +1,7 @@
 //! Obstacle primitives and their signed-distance queries.
 //!
-//! Every obstacle is made of primitives (box with yaw, sphere, vertical cylinder); a box with a
-//! rectangular hole and compounds decompose into these. Point queries are analytic (a box SDF
+//! Every obstacle is made of primitives (box with yaw, sphere, vertical cylinder, triangle
+//! mesh); a box with a rectangular hole and compounds decompose into these. Point queries are analytic (a box SDF
 //! costs ~30 ns against ~90 ns for a general projection); the body-box distance that gives
 //! η_min uses parry3d-f64's GJK for box–box and box–cylinder pairs and an exact analytic form
 //! for box–sphere.
@@ -12,6 +12,7 @@ use parry3d_f64::query::epa::EPA;
 use parry3d_f64::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::shape::{Cuboid, Cylinder, SupportMap};
 use std::cell::RefCell;
+use std::sync::Arc;
 
 /// Signed distance (m) from a point to a surface and the outward unit gradient `∇η`.
 ///
@@ -25,7 +26,7 @@ pub struct SignedDistance {
     pub gradient: Vec3,
 }
 
-/// A convex primitive placed in the world (at rest; motions translate it).
+/// A primitive placed in the world (at rest; motions translate it): convex, except a mesh.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Primitive {
     /// Box with centre (m), half extents (m) and yaw about world z (rad).
@@ -53,6 +54,8 @@ pub enum Primitive {
         /// Half of the height (m).
         half_height: f64,
     },
+    /// A solid bounded by triangles ([`super::mesh`]), placed (m), shared between clones.
+    Mesh(Arc<super::mesh::Mesh>),
 }
 
 impl Primitive {
@@ -62,6 +65,7 @@ impl Primitive {
             Primitive::Cuboid { center, .. }
             | Primitive::Sphere { center, .. }
             | Primitive::Cylinder { center, .. } => center,
+            Primitive::Mesh(ref m) => m.shape.center(),
         }
     }
 
@@ -75,6 +79,7 @@ impl Primitive {
                 half_height,
                 ..
             } => (radius * radius + half_height * half_height).sqrt(),
+            Primitive::Mesh(ref m) => m.shape.bounding_radius(),
         }
     }
 
@@ -99,11 +104,12 @@ impl Primitive {
                 let e = Vec3::new(radius, radius, half_height);
                 (center - e, center + e)
             }
+            Primitive::Mesh(ref m) => m.shape.aabb(),
         }
     }
 
     /// Signed distance and outward gradient from point `p` (m), the primitive displaced by
-    /// `offset` (m). Exact for all three primitives.
+    /// `offset` (m). Exact for every primitive (a mesh's sign as [`super::mesh`] says).
     pub fn signed_distance(&self, p: Vec3, offset: Vec3) -> SignedDistance {
         let yaw = match *self {
             Primitive::Cuboid { yaw, .. } => yaw,
@@ -175,6 +181,7 @@ impl Primitive {
                     }
                 }
             }
+            Primitive::Mesh(ref m) => m.shape.signed_distance(p - offset),
         }
     }
 
@@ -190,6 +197,11 @@ impl Primitive {
             }
             Primitive::Cuboid { .. } | Primitive::Cylinder { .. } => {
                 self.gjk_box(offset, half, pos, rot, None, f64::MAX)
+            }
+            Primitive::Mesh(ref m) => {
+                let q = pos - offset;
+                m.shape
+                    .box_distance(half, q, rot, m.shape.signed_distance(q), f64::INFINITY)
             }
         }
     }
@@ -238,7 +250,7 @@ impl Primitive {
                     beat,
                 )
             }
-            Primitive::Sphere { .. } => f64::NAN,
+            Primitive::Sphere { .. } | Primitive::Mesh(_) => f64::NAN,
         }
     }
 }
@@ -277,6 +289,11 @@ impl Primitive {
     ) -> f64 {
         if let Primitive::Sphere { .. } = self {
             return self.box_distance(offset, half, pos, rot);
+        }
+        if let Primitive::Mesh(m) = self {
+            // Not convex: the bound below does not hold; the mesh prunes by its own boxes.
+            let d = m.shape.box_distance(half, pos - offset, rot, centre, beat);
+            return if d >= beat { f64::INFINITY } else { d };
         }
         let n = centre.gradient;
         let along = Vec3::new(axes.x_axis.dot(n), axes.y_axis.dot(n), axes.z_axis.dot(n));
@@ -371,7 +388,7 @@ impl Primitive {
                 }
                 None
             }
-            Primitive::Sphere { .. } => None,
+            Primitive::Sphere { .. } | Primitive::Mesh(_) => None,
         }
     }
 }
@@ -493,7 +510,7 @@ fn polygon_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> Option<f64> {
 /// frame of `p1`; from shape 1 towards shape 2, need not be unit) and stops with
 /// `f64::INFINITY` as soon as the distance is proven above `beat` (m; `f64::MAX` for no such
 /// bound).
-fn gjk_distance_from<G1: SupportMap, G2: SupportMap>(
+pub(super) fn gjk_distance_from<G1: SupportMap, G2: SupportMap>(
     p1: &Pose,
     s1: &G1,
     p2: &Pose,

@@ -82,11 +82,18 @@
         var geo;
         if (p.kind === 'box') { geo = new THREE.BoxGeometry(p.size[0], p.size[1], p.size[2]); }
         else if (p.kind === 'sphere') { geo = new THREE.SphereGeometry(p.radius, 24, 16); }
+        else if (p.kind === 'mesh') {
+          // Triangles in world coordinates at rest.
+          geo = new THREE.BufferGeometry();
+          geo.setAttribute('position', new THREE.Float32BufferAttribute(flat(p.vertices), 3));
+          geo.setIndex(flat(p.triangles));
+          geo.computeVertexNormals();
+        }
         else { geo = new THREE.CylinderGeometry(p.radius, p.radius, p.height, 28); }
         var mesh = new THREE.Mesh(geo, mat);
         var edges = new THREE.LineSegments(new THREE.EdgesGeometry(geo, 25), edge);
         [mesh, edges].forEach(function (o) {
-          o.position.set(p.center[0], p.center[1], p.center[2]);
+          if (p.center) { o.position.set(p.center[0], p.center[1], p.center[2]); }
           if (p.kind === 'box') { o.rotation.z = p.yaw; }
           if (p.kind === 'cylinder') { o.rotation.x = Math.PI / 2; }
           g.add(o);

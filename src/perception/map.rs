@@ -1,0 +1,278 @@
+//! The local map: the sensed points in the world frame, one per voxel, forgotten after
+//! `memory_s` or as soon as a later ray passes through them (free-space clearing), and the
+//! queries the controllers need: the nearest point in each direction (barrier rows and
+//! repulsion) and the observed free distance along a motion (the visibility bound).
+//!
+//! Choice (measured, README "Sensors"): a hash of voxels holding the latest hit point each.
+//! The point itself is kept, not the voxel centre, so a wall 0.3 m away is 0.3 m away in the
+//! map, not up to half a voxel diagonal nearer or farther; the voxels only thin the points and
+//! key the clearing. An ESDF would answer distance queries in O(1) but costs an update of
+//! every voxel within its range per frame, far more than the few thousand points a 3 m
+//! neighbourhood holds.
+
+use super::config::MapConfig;
+use super::scan::{RayPattern, Return, Scan};
+use crate::math::Vec3;
+use std::collections::HashMap;
+
+/// A point of the map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapPoint {
+    /// Position (m, world).
+    pub position: Vec3,
+    /// Time it was last seen (s).
+    pub seen: f64,
+}
+
+/// One point of the map as seen from a query point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NearPoint {
+    /// The point (m, world).
+    pub position: Vec3,
+    /// Distance from the query point (m).
+    pub distance: f64,
+    /// Unit vector from the point to the query point (the outward gradient of its distance).
+    pub gradient: Vec3,
+    /// Age of the observation (s).
+    pub age: f64,
+}
+
+/// The local map of one vehicle.
+#[derive(Clone, Debug, Default)]
+pub struct LocalMap {
+    voxel: f64,
+    memory: f64,
+    cells: HashMap<[i32; 3], MapPoint>,
+    /// Scratch: keys to remove.
+    doomed: Vec<[i32; 3]>,
+    /// Scratch: candidates of a query.
+    near: Vec<NearPoint>,
+}
+
+/// Most voxels a map keeps: beyond it the oldest are forgotten first.
+const MAX_CELLS: usize = 200_000;
+
+impl LocalMap {
+    /// An empty map with the voxel size and memory of `cfg`.
+    pub fn new(cfg: &MapConfig) -> LocalMap {
+        LocalMap {
+            voxel: cfg.voxel_m,
+            memory: cfg.memory_s,
+            ..LocalMap::default()
+        }
+    }
+
+    fn key(&self, p: Vec3) -> [i32; 3] {
+        let q = p / self.voxel;
+        [q.x.floor() as i32, q.y.floor() as i32, q.z.floor() as i32]
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// True without points.
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// Every point, in no particular order.
+    pub fn points(&self) -> impl Iterator<Item = &MapPoint> {
+        self.cells.values()
+    }
+
+    /// Adds a delivered scan at time `now` (s): first clears the points the scan saw through
+    /// (a ray towards a point that returned a range beyond it by more than a voxel diagonal
+    /// plus `3σ` of the range noise) and those older than the memory, then inserts the scan's
+    /// obstacle hits (the ground is not an obstacle: it is the ground barrier's).
+    pub fn insert(&mut self, scan: &Scan, pattern: &RayPattern, now: f64) {
+        let inv = scan.attitude.transpose();
+        let slack = self.voxel * 3f64.sqrt();
+        self.doomed.clear();
+        for (k, p) in &self.cells {
+            if now - p.seen > self.memory {
+                self.doomed.push(*k);
+                continue;
+            }
+            let w = p.position - scan.origin;
+            let d = w.length();
+            if d < 1e-9 || d > pattern.max_range {
+                continue;
+            }
+            let Some(ray) = pattern.ray_towards(inv * (w / d)) else {
+                continue;
+            };
+            let measured = match scan.returns[ray] {
+                Return::Obstacle(r) | Return::Ground(r) => r,
+                Return::Free => pattern.max_range,
+                Return::None => continue,
+            };
+            let sigma = pattern.noise_const + pattern.noise_r2 * d * d;
+            if measured > d + slack + 3.0 * sigma {
+                self.doomed.push(*k);
+            }
+        }
+        for k in self.doomed.drain(..) {
+            self.cells.remove(&k);
+        }
+        for (ray, r) in scan.returns.iter().enumerate() {
+            if let Return::Obstacle(range) = *r {
+                let p = scan.origin + scan.direction(pattern, ray) * range;
+                let key = self.key(p);
+                self.cells.insert(
+                    key,
+                    MapPoint {
+                        position: p,
+                        seen: scan.t,
+                    },
+                );
+            }
+        }
+        if self.cells.len() > MAX_CELLS {
+            let mut ages: Vec<(f64, [i32; 3])> =
+                self.cells.iter().map(|(k, p)| (p.seen, *k)).collect();
+            ages.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for (_, k) in ages.iter().take(self.cells.len() - MAX_CELLS) {
+                self.cells.remove(k);
+            }
+        }
+    }
+
+    /// The nearest point in each direction seen from `p` (m), within `range` (m) and up to
+    /// `max` of them, nearest first: a point is kept when the angle between its direction and
+    /// every nearer kept point's exceeds `separation` (rad). Fills `out`.
+    pub fn nearest_by_direction(
+        &mut self,
+        p: Vec3,
+        now: f64,
+        range: f64,
+        separation: f64,
+        max: usize,
+        out: &mut Vec<NearPoint>,
+    ) {
+        out.clear();
+        self.near.clear();
+        let r2 = range * range;
+        for m in self.cells.values() {
+            let w = p - m.position;
+            let d2 = w.length_squared();
+            if d2 > r2 {
+                continue;
+            }
+            let d = d2.sqrt();
+            self.near.push(NearPoint {
+                position: m.position,
+                distance: d,
+                gradient: if d > 1e-12 { w / d } else { Vec3::Z },
+                age: (now - m.seen).max(0.0),
+            });
+        }
+        self.near
+            .sort_unstable_by(|a, b| a.distance.total_cmp(&b.distance));
+        let cos = separation.cos();
+        for n in &self.near {
+            if out.len() >= max {
+                break;
+            }
+            if out.iter().all(|k| k.gradient.dot(n.gradient) < cos) {
+                out.push(*n);
+            }
+        }
+    }
+
+    /// The points the last [`LocalMap::nearest_by_direction`] found within its range, nearest
+    /// first.
+    pub fn last_candidates(&self) -> &[NearPoint] {
+        &self.near
+    }
+
+    /// Every point within `range` (m) of `p` (m), for the replanner.
+    pub fn within(&self, p: Vec3, range: f64) -> Vec<Vec3> {
+        let r2 = range * range;
+        self.cells
+            .values()
+            .map(|m| m.position)
+            .filter(|q| (*q - p).length_squared() <= r2)
+            .collect()
+    }
+}
+
+/// The observed free distance (m) from `scan`'s origin along the horizontal unit direction
+/// `u`: the least horizontal range of the rays within `cone` (rad) of `u` that returned an
+/// obstacle or nothing up to the maximum range (that range); a ray with no data counts as the
+/// minimum range (something may be nearer than the sensor measures); rays that met the
+/// ground are left out. 0 when no other ray of the scan looks within the cone: that way is
+/// not seen.
+pub fn free_distance(scan: &Scan, pattern: &RayPattern, u: Vec3, cone: f64) -> f64 {
+    let cos = cone.cos();
+    let mut best = f64::INFINITY;
+    let mut any = false;
+    for (k, r) in scan.returns.iter().enumerate() {
+        let d = scan.direction(pattern, k);
+        if d.dot(u) < cos {
+            continue;
+        }
+        let range = match *r {
+            Return::Obstacle(x) => x,
+            Return::Free => pattern.max_range,
+            Return::None => pattern.min_range,
+            // The ground bounds the motion by the ground barrier, not by this one; a ray
+            // that meets it says nothing of what stands beyond.
+            Return::Ground(_) => continue,
+        };
+        any = true;
+        let horizontal = range * (d.x * d.x + d.y * d.y).sqrt();
+        best = best.min(horizontal);
+    }
+    if any {
+        best
+    } else {
+        0.0
+    }
+}
+
+/// A fixed set of points with a hierarchy for nearest-point queries: the map as the
+/// replanner plans over it.
+#[derive(Clone, Debug, Default)]
+pub struct PointCloud {
+    points: Vec<Vec3>,
+    bvh: crate::world::bvh::Bvh,
+}
+
+impl PointCloud {
+    /// The cloud of `points` (m).
+    pub fn new(points: Vec<Vec3>) -> PointCloud {
+        let boxes: Vec<(Vec3, Vec3)> = points.iter().map(|p| (*p, *p)).collect();
+        let mut bvh = crate::world::bvh::Bvh::build(&boxes);
+        let points = bvh.order().iter().map(|&i| points[i as usize]).collect();
+        bvh.use_leaf_order();
+        PointCloud { points, bvh }
+    }
+
+    /// The cloud of every point of `map`.
+    pub fn of_map(map: &LocalMap) -> PointCloud {
+        PointCloud::new(map.points().map(|m| m.position).collect())
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True without points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Distance (m) from `p` to the nearest point (+∞ without points).
+    pub fn distance(&self, p: Vec3) -> f64 {
+        self.bvh
+            .best(
+                f64::INFINITY,
+                |lo, hi| crate::world::bvh::box_point_distance(lo, hi, p),
+                |i, _| (self.points[i as usize] - p).length(),
+            )
+            .map_or(f64::INFINITY, |b| b.0)
+    }
+}

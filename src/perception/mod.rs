@@ -1,0 +1,27 @@
+//! Perception: sensors that see like real ones, and what the vehicle remembers of what they
+//! saw.
+//!
+//! - [`config`]: `[sensing] model` (`oracle`, `depth`, `lidar`), the depth camera
+//!   (`[sensing.depth]`), the LiDAR (`[sensing.lidar]`) with their presets, the local map
+//!   (`[sensing.map]`);
+//! - [`scan`]: ray patterns and scans, by ray casting ([`crate::world::RayScene`]) with range
+//!   noise and dropout;
+//! - [`map`]: the local map of sensed points (one per voxel, forgotten after a memory or when
+//!   seen through), the nearest point per direction, the observed free distance;
+//! - [`sensor`]: [`PointSensor`], one vehicle's sensor and map as the closed loop steps it.
+//!
+//! What a point sensor gives the controllers comes from the points alone: no obstacle identity,
+//! no Hessian (rows use the tangent plane through each point), no velocity (points are taken
+//! as static; a moving obstacle is seen anew every scan, docs/SAFETY.md). The oracle
+//! (`model = "oracle"`, the default) does not pass through here: its data come from
+//! `crate::safety::sensing` exactly as before.
+
+pub mod config;
+pub mod map;
+pub mod scan;
+pub mod sensor;
+
+pub use config::{DepthConfig, LidarConfig, MapConfig, Mount, SensorModel};
+pub use map::{LocalMap, MapPoint, NearPoint, PointCloud};
+pub use scan::{RayPattern, Return, Scan};
+pub use sensor::{PointSensor, PointSensorConfig, MAP_POINT};

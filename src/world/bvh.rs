@@ -1,0 +1,496 @@
+//! A bounding volume hierarchy over axis-aligned boxes: the acceleration structure of the ray
+//! casts ([`super::raycast`]) and of the triangle meshes' distance queries ([`super::mesh`]).
+//!
+//! A binary tree built by the surface area heuristic over binned centroids (Wald, "On fast
+//! construction of SAH-based bounding volume hierarchies", IEEE RT 2007), leaves of at most
+//! [`LEAF_MAX`] items. Node boxes are stored in `f32` (32-byte nodes, two per cache line),
+//! rounded outwards and padded, so every box still contains its items exactly as given in
+//! `f64`; the exact tests run on the items in `f64`.
+
+use crate::math::Vec3;
+
+/// Most items in a leaf.
+pub const LEAF_MAX: usize = 4;
+
+/// Bins of the SAH sweep per axis.
+const BINS: usize = 12;
+
+/// One node: its box and either its two children (`count == 0`; at `first`, `first + 1`) or
+/// its items (`order[first..first + count]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+struct Node {
+    lo: [f32; 3],
+    first: u32,
+    hi: [f32; 3],
+    count: u32,
+}
+
+/// The hierarchy over `n` items, each known by its index `0..n`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Bvh {
+    nodes: Vec<Node>,
+    /// Item indices in leaf order.
+    order: Vec<u32>,
+}
+
+/// Rounds `x` down to an `f32` not above it, less a padding of 1e-6 of its size plus 1e-6 m.
+fn down(x: f64) -> f32 {
+    let x = x - 1e-6 * (1.0 + x.abs());
+    let f = x as f32;
+    if f as f64 > x {
+        f.next_down()
+    } else {
+        f
+    }
+}
+
+/// Rounds `x` up to an `f32` not below it, plus a padding of 1e-6 of its size plus 1e-6 m.
+fn up(x: f64) -> f32 {
+    let x = x + 1e-6 * (1.0 + x.abs());
+    let f = x as f32;
+    if (f as f64) < x {
+        f.next_up()
+    } else {
+        f
+    }
+}
+
+/// Half the surface area of a box (m²), the SAH's cost weight.
+fn half_area(lo: Vec3, hi: Vec3) -> f64 {
+    let e = (hi - lo).max(Vec3::ZERO);
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+impl Bvh {
+    /// The hierarchy over items with the bounding boxes `boxes` (`(min, max)`, m). Non-finite
+    /// boxes are not allowed (the callers check their geometry first).
+    pub fn build(boxes: &[(Vec3, Vec3)]) -> Bvh {
+        let n = boxes.len();
+        if n == 0 {
+            return Bvh::default();
+        }
+        let centroids: Vec<Vec3> = boxes.iter().map(|(a, b)| (*a + *b) * 0.5).collect();
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * n / LEAF_MAX + 2);
+        nodes.push(Node {
+            lo: [0.0; 3],
+            first: 0,
+            hi: [0.0; 3],
+            count: 0,
+        });
+        // (node, start, end) ranges of `order` still to split.
+        let mut todo = vec![(0usize, 0usize, n)];
+        while let Some((node, start, end)) = todo.pop() {
+            let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+            let (mut clo, mut chi) = (lo, hi);
+            for &i in &order[start..end] {
+                let (a, b) = boxes[i as usize];
+                lo = lo.min(a);
+                hi = hi.max(b);
+                clo = clo.min(centroids[i as usize]);
+                chi = chi.max(centroids[i as usize]);
+            }
+            nodes[node].lo = [down(lo.x), down(lo.y), down(lo.z)];
+            nodes[node].hi = [up(hi.x), up(hi.y), up(hi.z)];
+            let count = end - start;
+            let split = if count <= LEAF_MAX {
+                None
+            } else {
+                Self::sah_split(boxes, &centroids, &mut order[start..end], clo, chi, lo, hi)
+            };
+            match split {
+                None => {
+                    nodes[node].first = start as u32;
+                    nodes[node].count = count as u32;
+                }
+                Some(mid) => {
+                    let left = nodes.len();
+                    for _ in 0..2 {
+                        nodes.push(Node {
+                            lo: [0.0; 3],
+                            first: 0,
+                            hi: [0.0; 3],
+                            count: 0,
+                        });
+                    }
+                    nodes[node].first = left as u32;
+                    nodes[node].count = 0;
+                    todo.push((left + 1, start + mid, end));
+                    todo.push((left, start, start + mid));
+                }
+            }
+        }
+        Bvh { nodes, order }
+    }
+
+    /// Partitions `items` by the cheapest SAH plane over the binned centroids; returns the size
+    /// of the first part, or `None` when a leaf is cheaper (at most a few items more than
+    /// [`LEAF_MAX`] only) or the centroids coincide (then the middle, for big ranges).
+    fn sah_split(
+        boxes: &[(Vec3, Vec3)],
+        centroids: &[Vec3],
+        items: &mut [u32],
+        clo: Vec3,
+        chi: Vec3,
+        lo: Vec3,
+        hi: Vec3,
+    ) -> Option<usize> {
+        let n = items.len();
+        let extent = chi - clo;
+        let mut best: Option<(f64, usize, f64)> = None; // (cost, axis, plane)
+        for axis in 0..3 {
+            if extent[axis] <= 0.0 {
+                continue;
+            }
+            let mut bins = [(0usize, Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+                BINS];
+            let scale = BINS as f64 / extent[axis];
+            let bin_of = |c: f64| (((c - clo[axis]) * scale) as usize).min(BINS - 1);
+            for &i in items.iter() {
+                let b = &mut bins[bin_of(centroids[i as usize][axis])];
+                b.0 += 1;
+                b.1 = b.1.min(boxes[i as usize].0);
+                b.2 = b.2.max(boxes[i as usize].1);
+            }
+            // Sweep: cost of splitting after bin k.
+            let mut right = [(0usize, 0.0f64); BINS];
+            let (mut count, mut rlo, mut rhi) =
+                (0, Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+            for k in (1..BINS).rev() {
+                count += bins[k].0;
+                rlo = rlo.min(bins[k].1);
+                rhi = rhi.max(bins[k].2);
+                right[k] = (count, half_area(rlo, rhi));
+            }
+            let (mut count, mut llo, mut lhi) =
+                (0, Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+            for k in 0..BINS - 1 {
+                count += bins[k].0;
+                llo = llo.min(bins[k].1);
+                lhi = lhi.max(bins[k].2);
+                let (rc, ra) = right[k + 1];
+                if count == 0 || rc == 0 {
+                    continue;
+                }
+                let cost = count as f64 * half_area(llo, lhi) + rc as f64 * ra;
+                if best.is_none_or(|b| cost < b.0) {
+                    let plane = clo[axis] + (k + 1) as f64 / scale;
+                    best = Some((cost, axis, plane));
+                }
+            }
+        }
+        let Some((cost, axis, plane)) = best else {
+            // Every centroid at one point: split in the middle so leaves stay small.
+            return (n > 2 * LEAF_MAX).then_some(n / 2);
+        };
+        // A leaf costs n intersections; a split about one traversal step plus its parts.
+        let leaf_cost = n as f64 * half_area(lo, hi);
+        if n <= 2 * LEAF_MAX && leaf_cost <= cost + half_area(lo, hi) {
+            return None;
+        }
+        let mut mid = 0;
+        for k in 0..n {
+            if centroids[items[k] as usize][axis] < plane {
+                items.swap(k, mid);
+                mid += 1;
+            }
+        }
+        if mid == 0 || mid == n {
+            mid = n / 2;
+        }
+        Some(mid)
+    }
+
+    /// Number of items.
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    /// True without items.
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    /// The item indices in leaf order (items stored in this order are read sequentially by
+    /// the traversals).
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Renumbers the items as their position in [`Bvh::order`]: after the caller has stored
+    /// its items in that order, item `k` of a traversal is the caller's `k`-th stored item.
+    pub fn use_leaf_order(&mut self) {
+        for (k, o) in self.order.iter_mut().enumerate() {
+            *o = k as u32;
+        }
+    }
+
+    /// The nearest hit along the ray `origin + t dir` with `t` in `[0, t_max]` (m for a unit
+    /// `dir`): `hit(item, t_best)` returns the item's hit `t` (below `t_best`) or `None`; the
+    /// traversal visits nearer boxes first and skips boxes beyond the best hit so far.
+    /// Returns the hit `t` and its item.
+    #[inline]
+    pub fn cast<F: FnMut(u32, f64) -> Option<f64>>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f64,
+        mut hit: F,
+    ) -> Option<(f64, u32)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let o = [origin.x as f32, origin.y as f32, origin.z as f32];
+        let inv = [
+            1.0 / dir.x as f32,
+            1.0 / dir.y as f32,
+            1.0 / dir.z as f32,
+        ];
+        // The f32 slab test's own rounding (origin, 1/dir, products: a few ulps of the
+        // coordinates) is covered by the boxes' padding; a box entered up to `slack` past the
+        // best hit is still visited.
+        let mut best = t_max;
+        let mut found = None;
+        let slab = |n: &Node, best: f64| -> Option<f32> {
+            let mut t0 = 0.0f32;
+            let mut t1 = best as f32 * 1.000_001 + 1e-6;
+            for k in 0..3 {
+                let a = (n.lo[k] - o[k]) * inv[k];
+                let b = (n.hi[k] - o[k]) * inv[k];
+                t0 = t0.max(a.min(b));
+                t1 = t1.min(a.max(b));
+            }
+            (t0 <= t1).then_some(t0)
+        };
+        if slab(&self.nodes[0], best).is_none() {
+            return None;
+        }
+        let mut stack = [0u32; 64];
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let node = &self.nodes[stack[sp] as usize];
+            if node.count > 0 {
+                let (a, b) = (node.first as usize, (node.first + node.count) as usize);
+                for &item in &self.order[a..b] {
+                    if let Some(t) = hit(item, best) {
+                        if t < best {
+                            best = t;
+                            found = Some((t, item));
+                        }
+                    }
+                }
+                continue;
+            }
+            let (l, r) = (node.first, node.first + 1);
+            let tl = slab(&self.nodes[l as usize], best);
+            let tr = slab(&self.nodes[r as usize], best);
+            match (tl, tr) {
+                (Some(a), Some(b)) => {
+                    // Far child first on the stack, so the near one is popped next.
+                    let (near, far) = if a <= b { (l, r) } else { (r, l) };
+                    if sp + 2 > stack.len() {
+                        // Deeper than any tree of up to 2^60 items: cannot happen.
+                        continue;
+                    }
+                    stack[sp] = far;
+                    stack[sp + 1] = near;
+                    sp += 2;
+                }
+                (Some(_), None) => {
+                    stack[sp] = l;
+                    sp += 1;
+                }
+                (None, Some(_)) => {
+                    stack[sp] = r;
+                    sp += 1;
+                }
+                (None, None) => {}
+            }
+        }
+        found
+    }
+
+    /// The item of least value: `value(item, best)` gives an item's value (it may return
+    /// anything at or above `best` when it can tell the item cannot beat it), and `bound(lo,
+    /// hi)` a lower bound on the value of every item in a box (m). Boxes whose bound is at or
+    /// above the best value so far (initially `beat`) are skipped, nearer boxes first.
+    /// Returns the best value and its item, `None` when no item beat `beat`.
+    #[inline]
+    pub fn best<B, F>(&self, beat: f64, bound: B, mut value: F) -> Option<(f64, u32)>
+    where
+        B: Fn(Vec3, Vec3) -> f64,
+        F: FnMut(u32, f64) -> f64,
+    {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let bbox = |n: &Node| {
+            bound(
+                Vec3::new(n.lo[0] as f64, n.lo[1] as f64, n.lo[2] as f64),
+                Vec3::new(n.hi[0] as f64, n.hi[1] as f64, n.hi[2] as f64),
+            )
+        };
+        let mut best = beat;
+        let mut found = None;
+        let mut stack = [(0u32, 0.0f64); 64];
+        let mut sp = 0usize;
+        let root = bbox(&self.nodes[0]);
+        if root < best {
+            stack[0] = (0, root);
+            sp = 1;
+        }
+        while sp > 0 {
+            sp -= 1;
+            let (idx, b) = stack[sp];
+            if b >= best {
+                continue;
+            }
+            let node = &self.nodes[idx as usize];
+            if node.count > 0 {
+                let (a, e) = (node.first as usize, (node.first + node.count) as usize);
+                for &item in &self.order[a..e] {
+                    let v = value(item, best);
+                    if v < best {
+                        best = v;
+                        found = Some((v, item));
+                    }
+                }
+                continue;
+            }
+            let (l, r) = (node.first, node.first + 1);
+            let bl = bbox(&self.nodes[l as usize]);
+            let br = bbox(&self.nodes[r as usize]);
+            let (near, far) = if bl <= br {
+                ((l, bl), (r, br))
+            } else {
+                ((r, br), (l, bl))
+            };
+            if sp + 2 > stack.len() {
+                continue;
+            }
+            if far.1 < best {
+                stack[sp] = far;
+                sp += 1;
+            }
+            if near.1 < best {
+                stack[sp] = near;
+                sp += 1;
+            }
+        }
+        found
+    }
+}
+
+/// Distance (m) from `p` to the box `[lo, hi]` (0 inside).
+#[inline]
+pub fn box_point_distance(lo: Vec3, hi: Vec3, p: Vec3) -> f64 {
+    (p - p.clamp(lo, hi)).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn random_boxes(n: usize, seed: u64) -> Vec<(Vec3, Vec3)> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| {
+                let c = Vec3::new(
+                    rng.random_range(-10.0..10.0),
+                    rng.random_range(-10.0..10.0),
+                    rng.random_range(0.0..5.0),
+                );
+                let h = Vec3::new(
+                    rng.random_range(0.01..1.0),
+                    rng.random_range(0.01..1.0),
+                    rng.random_range(0.01..1.0),
+                );
+                (c - h, c + h)
+            })
+            .collect()
+    }
+
+    /// The slab test of a ray with a box in f64: entry t, if hit within [0, t_max].
+    fn slab(lo: Vec3, hi: Vec3, o: Vec3, d: Vec3, t_max: f64) -> Option<f64> {
+        let (mut t0, mut t1) = (0.0f64, t_max);
+        for k in 0..3 {
+            if d[k] == 0.0 {
+                if o[k] < lo[k] || o[k] > hi[k] {
+                    return None;
+                }
+                continue;
+            }
+            let (a, b) = ((lo[k] - o[k]) / d[k], (hi[k] - o[k]) / d[k]);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+        (t0 <= t1).then_some(t0)
+    }
+
+    #[test]
+    fn given_random_boxes_then_the_cast_finds_the_nearest_box_as_a_full_scan_does() {
+        // GIVEN 500 random boxes and their hierarchy
+        let boxes = random_boxes(500, 3);
+        let bvh = Bvh::build(&boxes);
+        assert_eq!(bvh.len(), 500);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for _ in 0..3000 {
+            // WHEN a random ray is cast (some along an axis)
+            let o = Vec3::new(
+                rng.random_range(-12.0..12.0),
+                rng.random_range(-12.0..12.0),
+                rng.random_range(-1.0..6.0),
+            );
+            let mut d = Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            if rng.random_range(0.0..1.0) < 0.2 {
+                d = Vec3::new(d.x, 0.0, 0.0);
+            }
+            let d = d.normalize_or(Vec3::X);
+            let got = bvh.cast(o, d, 30.0, |i, best| {
+                let (a, b) = boxes[i as usize];
+                slab(a, b, o, d, best)
+            });
+            // THEN the hit is the nearest over all boxes
+            let want = boxes
+                .iter()
+                .enumerate()
+                .filter_map(|(i, (a, b))| slab(*a, *b, o, d, 30.0).map(|t| (t, i as u32)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            assert_eq!(got.map(|g| g.0), want.map(|w| w.0), "ray {o} {d}");
+        }
+    }
+
+    #[test]
+    fn given_random_boxes_then_the_nearest_box_to_a_point_is_found() {
+        let boxes = random_boxes(300, 5);
+        let bvh = Bvh::build(&boxes);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        for _ in 0..2000 {
+            let p = Vec3::new(
+                rng.random_range(-15.0..15.0),
+                rng.random_range(-15.0..15.0),
+                rng.random_range(-3.0..8.0),
+            );
+            let got = bvh.best(
+                f64::INFINITY,
+                |lo, hi| box_point_distance(lo, hi, p),
+                |i, _| {
+                    let (a, b) = boxes[i as usize];
+                    box_point_distance(a, b, p)
+                },
+            );
+            let want = boxes
+                .iter()
+                .map(|(a, b)| box_point_distance(*a, *b, p))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(got.unwrap().0, want);
+        }
+    }
+}
