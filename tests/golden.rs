@@ -80,10 +80,7 @@ fn every_golden_flight_is_bit_identical() {
         return;
     }
     let golden = std::fs::read_to_string(GOLDEN).unwrap();
-    let before: BTreeMap<&str, &str> = golden
-        .lines()
-        .filter_map(|l| l.rsplit_once(' '))
-        .collect();
+    let before: BTreeMap<&str, &str> = golden.lines().filter_map(|l| l.rsplit_once(' ')).collect();
     let changed: Vec<String> = now
         .iter()
         .filter(|(k, v)| before.get(k.as_str()) != Some(&v.as_str()))

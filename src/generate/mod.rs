@@ -25,8 +25,11 @@
 //! the planner margin (`0.35 + 2 × margin` m with the default body), so the scene is passable
 //! for the planner's point robot with room for the body.
 
+pub mod blind_corner;
+pub mod clutter;
 pub mod corridor;
 pub mod crossing;
+pub mod doorway;
 pub mod forest;
 pub mod gust;
 pub mod head_on;
@@ -65,13 +68,23 @@ pub enum Family {
     HeadOn,
     /// Disturbance force windows pushing the vehicle towards a facade beside the route.
     Gust,
-    /// A seeded draw over all the families above.
+    /// A seeded draw over the families above.
     Mixed,
+    /// An L-shaped corridor with a crate or a person the planner does not know just past the
+    /// corner (not drawn by `mixed`).
+    BlindCorner,
+    /// A corridor with a person the planner does not know stepping out of a side door into
+    /// the route (not drawn by `mixed`).
+    Doorway,
+    /// A room full of boxes and posts the planner does not know, some as meshes (not drawn by
+    /// `mixed`).
+    Clutter,
 }
 
 impl Family {
-    /// Every family, `mixed` last.
-    pub const ALL: [Family; 8] = [
+    /// Every family: `mixed` after those it draws from, then the families where seeing
+    /// matters.
+    pub const ALL: [Family; 11] = [
         Family::Forest,
         Family::Corridor,
         Family::Windows,
@@ -80,6 +93,9 @@ impl Family {
         Family::HeadOn,
         Family::Gust,
         Family::Mixed,
+        Family::BlindCorner,
+        Family::Doorway,
+        Family::Clutter,
     ];
 
     /// The families `mixed` draws from.
@@ -104,6 +120,9 @@ impl Family {
             Family::HeadOn => "head_on",
             Family::Gust => "gust",
             Family::Mixed => "mixed",
+            Family::BlindCorner => "blind_corner",
+            Family::Doorway => "doorway",
+            Family::Clutter => "clutter",
         }
     }
 
@@ -117,7 +136,10 @@ impl Family {
             Family::Crossing => "open space with 1-3 intruders unknown to the planner crossing the reference",
             Family::HeadOn => "an intruder unknown to the planner coming along the reference towards the vehicle",
             Family::Gust => "disturbance windows pushing the vehicle towards a facade beside the route",
-            Family::Mixed => "a seeded draw over all the other families",
+            Family::Mixed => "a seeded draw over forest, corridor, windows, warehouse, crossing, head_on and gust",
+            Family::BlindCorner => "an L-shaped corridor with an unknown crate or person just past the corner",
+            Family::Doorway => "a corridor with an unknown person stepping out of a side door into the route",
+            Family::Clutter => "a room of unknown boxes and posts, some as triangle meshes",
         }
     }
 
@@ -132,6 +154,9 @@ impl Family {
             Family::HeadOn => head_on::PARAMS,
             Family::Gust => gust::PARAMS,
             Family::Mixed => mixed::PARAMS,
+            Family::BlindCorner => blind_corner::PARAMS,
+            Family::Doorway => doorway::PARAMS,
+            Family::Clutter => clutter::PARAMS,
         }
     }
 
@@ -204,7 +229,7 @@ pub const COMMON: &[ParamDef] = &[
 #[derive(Debug, thiserror::Error)]
 pub enum GenerateError {
     /// The family name is not one of [`Family::ALL`].
-    #[error("unknown family `{0}` (allowed: forest, corridor, windows, warehouse, crossing, head_on, gust, mixed)")]
+    #[error("unknown family `{0}` (allowed: forest, corridor, windows, warehouse, crossing, head_on, gust, mixed, blind_corner, doorway, clutter)")]
     UnknownFamily(String),
     /// A `--set` item is malformed, names an unknown parameter or is out of its range.
     #[error("--set {item}: {message}")]
@@ -581,6 +606,9 @@ fn draw_family(d: &mut Draw<'_>, planner_seed: u64) -> Result<Drawn, Reject> {
         Family::Crossing => crossing::draw(d, planner_seed),
         Family::HeadOn => head_on::draw(d, planner_seed),
         Family::Gust => gust::draw(d, planner_seed),
+        Family::BlindCorner => blind_corner::draw(d, planner_seed),
+        Family::Doorway => doorway::draw(d, planner_seed),
+        Family::Clutter => clutter::draw(d, planner_seed),
         Family::Mixed => unreachable!("mixed is resolved before drawing"),
     }
 }
@@ -676,7 +704,6 @@ fn finish(
         command(family, settings, seed)
     )
 }
-
 
 /// Horizontal distance (m) between segments `a0→a1` and `b0→b1` (2-D, x and y).
 pub fn segment_distance(a0: [f64; 2], a1: [f64; 2], b0: [f64; 2], b1: [f64; 2]) -> f64 {

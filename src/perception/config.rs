@@ -436,7 +436,11 @@ pub fn check(
     let mut range = |field: &str, v: f64, lo: f64, hi: f64, open_lo: bool| {
         let ok = v.is_finite() && v <= hi && if open_lo { v > lo } else { v >= lo };
         if !ok {
-            let lo_s = if open_lo { format!("> {lo}") } else { format!(">= {lo}") };
+            let lo_s = if open_lo {
+                format!("> {lo}")
+            } else {
+                format!(">= {lo}")
+            };
             push(
                 format!("sensing.{field}"),
                 format!("must be {lo_s} and <= {hi}, got {v}"),
@@ -446,29 +450,68 @@ pub fn check(
     range("depth.hfov_deg", d.hfov_deg, 0.0, 170.0, true);
     range("depth.vfov_deg", d.vfov_deg, 0.0, 170.0, true);
     range("depth.min_range_m", d.min_range_m, 0.0, 1e3, false);
-    range("depth.max_range_m", d.max_range_m, d.min_range_m.max(0.0), 1e3, true);
+    range(
+        "depth.max_range_m",
+        d.max_range_m,
+        d.min_range_m.max(0.0),
+        1e3,
+        true,
+    );
     range("depth.rate_hz", d.rate_hz, 0.0, 1e3, true);
     range("depth.noise_at_1m_m", d.noise_at_1m_m, 0.0, 1.0, false);
     range("depth.dropout", d.dropout, 0.0, 1.0, false);
     mount_check("depth", &d.mount, &mut range);
-    range("lidar.min_elevation_deg", l.min_elevation_deg, -90.0, 90.0, false);
-    range("lidar.max_elevation_deg", l.max_elevation_deg, l.min_elevation_deg.max(-90.0), 90.0, false);
+    range(
+        "lidar.min_elevation_deg",
+        l.min_elevation_deg,
+        -90.0,
+        90.0,
+        false,
+    );
+    range(
+        "lidar.max_elevation_deg",
+        l.max_elevation_deg,
+        l.min_elevation_deg.max(-90.0),
+        90.0,
+        false,
+    );
     range("lidar.hfov_deg", l.hfov_deg, 0.0, 360.0, true);
     range("lidar.min_range_m", l.min_range_m, 0.0, 1e3, false);
-    range("lidar.max_range_m", l.max_range_m, l.min_range_m.max(0.0), 1e3, true);
+    range(
+        "lidar.max_range_m",
+        l.max_range_m,
+        l.min_range_m.max(0.0),
+        1e3,
+        true,
+    );
     range("lidar.rate_hz", l.rate_hz, 0.0, 1e3, true);
     range("lidar.noise_m", l.noise_m, 0.0, 10.0, false);
     range("lidar.dropout", l.dropout, 0.0, 1.0, false);
     mount_check("lidar", &l.mount, &mut range);
     range("map.voxel_m", m.voxel_m, 0.005, 10.0, false);
     range("map.memory_s", m.memory_s, 0.0, 1e4, true);
-    range("map.row_separation_deg", m.row_separation_deg, 0.0, 180.0, false);
-    range("map.visibility_cone_deg", m.visibility_cone_deg, 0.0, 90.0, true);
-    range("map.visibility_min_speed_mps", m.visibility_min_speed_mps, 0.0, 100.0, true);
-    for (field, w, h) in [
-        ("depth", d.width, d.height),
-        ("lidar", l.columns, l.beams),
-    ] {
+    range(
+        "map.row_separation_deg",
+        m.row_separation_deg,
+        0.0,
+        180.0,
+        false,
+    );
+    range(
+        "map.visibility_cone_deg",
+        m.visibility_cone_deg,
+        0.0,
+        90.0,
+        true,
+    );
+    range(
+        "map.visibility_min_speed_mps",
+        m.visibility_min_speed_mps,
+        0.0,
+        100.0,
+        true,
+    );
+    for (field, w, h) in [("depth", d.width, d.height), ("lidar", l.columns, l.beams)] {
         let names = if field == "depth" {
             ("width", "height")
         } else {
@@ -488,15 +531,23 @@ pub fn check(
     }
 }
 
-fn mount_check(
-    field: &str,
-    m: &Mount,
-    range: &mut dyn FnMut(&str, f64, f64, f64, bool),
-) {
+fn mount_check(field: &str, m: &Mount, range: &mut dyn FnMut(&str, f64, f64, f64, bool)) {
     for (k, v) in m.position.iter().enumerate() {
-        range(&format!("{field}.mount.position[{k}]"), *v, -10.0, 10.0, false);
+        range(
+            &format!("{field}.mount.position[{k}]"),
+            *v,
+            -10.0,
+            10.0,
+            false,
+        );
     }
     for (k, v) in m.rpy_deg.iter().enumerate() {
-        range(&format!("{field}.mount.rpy_deg[{k}]"), *v, -360.0, 360.0, false);
+        range(
+            &format!("{field}.mount.rpy_deg[{k}]"),
+            *v,
+            -360.0,
+            360.0,
+            false,
+        );
     }
 }

@@ -47,6 +47,34 @@ pub struct LocalMap {
     doomed: Vec<[i32; 3]>,
     /// Scratch: candidates of a query.
     near: Vec<NearPoint>,
+    /// The points near where [`LocalMap::prepare`] last took them.
+    subset: Vec<MapPoint>,
+    subset_at: Vec3,
+    subset_range: f64,
+    subset_dirty: bool,
+}
+
+/// How far (m) the query point may move before [`LocalMap::prepare`] takes its subset again.
+const SUBSET_SLACK: f64 = 0.25;
+
+/// Direction bins of [`LocalMap::prepare`]: a cube map, 3 × 3 cells per face.
+pub const BINS: usize = 54;
+
+/// The bin of direction `w` (any length > 0).
+fn bin(w: Vec3) -> usize {
+    let a = w.abs();
+    let (face, u, v, m) = if a.x >= a.y && a.x >= a.z {
+        (if w.x > 0.0 { 0 } else { 1 }, w.y, w.z, a.x)
+    } else if a.y >= a.z {
+        (if w.y > 0.0 { 2 } else { 3 }, w.x, w.z, a.y)
+    } else {
+        (if w.z > 0.0 { 4 } else { 5 }, w.x, w.y, a.z)
+    };
+    if m <= 0.0 {
+        return 0;
+    }
+    let cell = |x: f64| (((x / m + 1.0) * 1.5) as usize).min(2);
+    face * 9 + cell(u) * 3 + cell(v)
 }
 
 /// Most voxels a map keeps: beyond it the oldest are forgotten first.
@@ -116,6 +144,7 @@ impl LocalMap {
         for k in self.doomed.drain(..) {
             self.cells.remove(&k);
         }
+        self.subset_dirty = true;
         for (ray, r) in scan.returns.iter().enumerate() {
             if let Return::Obstacle(range) = *r {
                 let p = scan.origin + scan.direction(pattern, ray) * range;
@@ -139,37 +168,66 @@ impl LocalMap {
         }
     }
 
-    /// The nearest point in each direction seen from `p` (m), within `range` (m) and up to
-    /// `max` of them, nearest first: a point is kept when the angle between its direction and
-    /// every nearer kept point's exceeds `separation` (rad). Fills `out`.
-    pub fn nearest_by_direction(
-        &mut self,
-        p: Vec3,
-        now: f64,
-        range: f64,
-        separation: f64,
-        max: usize,
-        out: &mut Vec<NearPoint>,
-    ) {
-        out.clear();
-        self.near.clear();
+    /// Prepares the queries from `p` (m) at `now` (s) within `range` (m): the nearest point
+    /// in each of [`BINS`] direction bins (a cube map of 6 × 3 × 3 cells about `p`), one pass
+    /// over the points. [`LocalMap::nearest_by_direction`] and
+    /// [`LocalMap::last_candidates`] read it.
+    pub fn prepare(&mut self, p: Vec3, now: f64, range: f64) {
+        // The points within `range + SUBSET_SLACK` of where the subset was last taken, taken
+        // again after each change of the map or a move of more than the slack: every point
+        // within `range` of `p` is in it.
+        let stale = self.subset_dirty
+            || (p - self.subset_at).length() > SUBSET_SLACK
+            || range != self.subset_range;
+        if stale {
+            let reach = range + SUBSET_SLACK;
+            let r2 = reach * reach;
+            self.subset.clear();
+            self.subset.extend(
+                self.cells
+                    .values()
+                    .filter(|m| (m.position - p).length_squared() <= r2)
+                    .copied(),
+            );
+            self.subset_at = p;
+            self.subset_range = range;
+            self.subset_dirty = false;
+        }
         let r2 = range * range;
-        for m in self.cells.values() {
-            let w = p - m.position;
+        let mut best = [(f64::INFINITY, Vec3::ZERO, 0.0f64); BINS];
+        for m in &self.subset {
+            let w = m.position - p;
             let d2 = w.length_squared();
             if d2 > r2 {
                 continue;
             }
-            let d = d2.sqrt();
-            self.near.push(NearPoint {
-                position: m.position,
-                distance: d,
-                gradient: if d > 1e-12 { w / d } else { Vec3::Z },
-                age: (now - m.seen).max(0.0),
-            });
+            let b = bin(w);
+            if d2 < best[b].0 {
+                best[b] = (d2, m.position, m.seen);
+            }
+        }
+        self.near.clear();
+        for (d2, q, seen) in best {
+            if d2.is_finite() {
+                let d = d2.sqrt();
+                self.near.push(NearPoint {
+                    position: q,
+                    distance: d,
+                    gradient: if d > 1e-12 { (p - q) / d } else { Vec3::Z },
+                    age: (now - seen).max(0.0),
+                });
+            }
         }
         self.near
             .sort_unstable_by(|a, b| a.distance.total_cmp(&b.distance));
+    }
+
+    /// The nearest point in each direction seen from the point of the last
+    /// [`LocalMap::prepare`], up to `max` of them, nearest first: a bin's nearest point is kept
+    /// when the angle between its direction and every nearer kept point's exceeds
+    /// `separation` (rad). Fills `out`.
+    pub fn nearest_by_direction(&self, separation: f64, max: usize, out: &mut Vec<NearPoint>) {
+        out.clear();
         let cos = separation.cos();
         for n in &self.near {
             if out.len() >= max {
@@ -181,8 +239,8 @@ impl LocalMap {
         }
     }
 
-    /// The points the last [`LocalMap::nearest_by_direction`] found within its range, nearest
-    /// first.
+    /// The nearest point of each direction bin found by the last [`LocalMap::prepare`],
+    /// nearest first.
     pub fn last_candidates(&self) -> &[NearPoint] {
         &self.near
     }

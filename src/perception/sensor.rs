@@ -146,8 +146,9 @@ impl PointSensor {
     /// nearest map point in each direction (at least 60° apart) within `range` (m), each as a
     /// [`SensedObstacle`] with index [`MAP_POINT`], at rest.
     pub fn obstacles(&mut self, p: Vec3, t: f64, range: f64, out: &mut Vec<SensedObstacle>) {
+        self.map.prepare(p, t, range);
         self.map
-            .nearest_by_direction(p, t, range, REPULSION_SEPARATION, 16, &mut self.near);
+            .nearest_by_direction(REPULSION_SEPARATION, 16, &mut self.near);
         out.clear();
         out.extend(self.near.iter().map(|n| SensedObstacle {
             index: MAP_POINT,
@@ -158,12 +159,13 @@ impl PointSensor {
         }));
     }
 
-    /// Fills `out` with the points that get barrier rows, seen from `p` (m) at `t` (s): the
-    /// nearest map point in each direction (`[sensing.map] row_separation_deg` apart) within
-    /// `range` (m), at most `max`, nearest first.
-    pub fn rows(&mut self, p: Vec3, t: f64, range: f64, max: usize, out: &mut Vec<NearPoint>) {
+    /// Fills `out` with the points that get barrier rows, seen from where the last
+    /// [`PointSensor::obstacles`] looked: the nearest map point in each direction
+    /// (`[sensing.map] row_separation_deg` apart) within its range, at most `max`, nearest
+    /// first.
+    pub fn rows(&self, max: usize, out: &mut Vec<NearPoint>) {
         let sep = self.map_cfg.row_separation_deg.to_radians();
-        self.map.nearest_by_direction(p, t, range, sep, max, out);
+        self.map.nearest_by_direction(sep, max, out);
     }
 
     /// The frontier of the observed free space along the horizontal motion: for a vehicle at
@@ -196,9 +198,9 @@ impl PointSensor {
     }
 
     /// Distance (m) from the body box (half extents `half`, m, centred at `p` with
-    /// `attitude`) to the nearest map point among those the last [`PointSensor::obstacles`]
-    /// query from `p` found: the clearance the vehicle believes it has (+∞ when the map has
-    /// no point within that query's range).
+    /// `attitude`) to the nearest map point of each direction the last
+    /// [`PointSensor::obstacles`] query from `p` found: the clearance the vehicle believes it
+    /// has (+∞ when the map has no point within that query's range).
     pub fn believed_clearance(&self, p: Vec3, attitude: Quat, half: Vec3) -> f64 {
         let inv = attitude.inverse();
         let reach = half.length();

@@ -104,7 +104,14 @@ fn shape_fields(shape: &str) -> Option<&'static [&'static str]> {
         "cylinder" => &["center", "radius", "height"],
         "box_with_hole" => &["center", "size", "yaw_deg", "hole_size", "hole_center"],
         "compound" => &["parts"],
-        "mesh" => &["file", "vertices", "triangles", "scale", "center", "yaw_deg"],
+        "mesh" => &[
+            "file",
+            "vertices",
+            "triangles",
+            "scale",
+            "center",
+            "yaw_deg",
+        ],
         _ => return None,
     })
 }

@@ -282,14 +282,12 @@ impl Stepper {
         // only the summary does, which changes only at a contact (η_min <= 0) or a new minimum:
         // the exact body-box distance is skipped when its lower bound shows neither can happen
         // (1 nm of slack for rounding), and the summary stays bit-identical.
-        let exact_below = if self.options.keep_log
-            || self.options.exact_every_step
-            || self.points.is_some()
-        {
-            f64::INFINITY
-        } else {
-            self.acc.min_eta().max(0.0) + 1e-9
-        };
+        let exact_below =
+            if self.options.keep_log || self.options.exact_every_step || self.points.is_some() {
+                f64::INFINITY
+            } else {
+                self.acc.min_eta().max(0.0) + 1e-9
+            };
         let pose = BodyPose {
             position: self.state.position,
             attitude: self.state.attitude,
@@ -341,16 +339,16 @@ impl Stepper {
         points.update(mission.world, p, q, t);
         points.obstacles(p, t, range, &mut self.sensed);
         let believed = points.believed_clearance(p, q, self.half);
-        self.belief.record(believed, self.body.distance, range, points.map().len());
+        self.belief
+            .record(believed, self.body.distance, range, points.map().len());
         self.frontier = None;
         if self.request.primitives > 0 {
             let max = self.request.primitives;
-            points.rows(p, t, range, max, &mut self.near);
+            points.rows(max, &mut self.near);
             if let Some(f) = points.frontier(p, self.state.velocity, t) {
                 self.frontier = Some(f.distance);
                 self.near.push(f);
-                self.near
-                    .sort_by(|a, b| a.distance.total_cmp(&b.distance));
+                self.near.sort_by(|a, b| a.distance.total_cmp(&b.distance));
                 self.near.truncate(max);
             }
             self.primitives.clear();

@@ -143,8 +143,11 @@ impl Bvh {
             if extent[axis] <= 0.0 {
                 continue;
             }
-            let mut bins = [(0usize, Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
-                BINS];
+            let mut bins = [(
+                0usize,
+                Vec3::splat(f64::INFINITY),
+                Vec3::splat(f64::NEG_INFINITY),
+            ); BINS];
             let scale = BINS as f64 / extent[axis];
             let bin_of = |c: f64| (((c - clo[axis]) * scale) as usize).min(BINS - 1);
             for &i in items.iter() {
@@ -155,16 +158,22 @@ impl Bvh {
             }
             // Sweep: cost of splitting after bin k.
             let mut right = [(0usize, 0.0f64); BINS];
-            let (mut count, mut rlo, mut rhi) =
-                (0, Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+            let (mut count, mut rlo, mut rhi) = (
+                0,
+                Vec3::splat(f64::INFINITY),
+                Vec3::splat(f64::NEG_INFINITY),
+            );
             for k in (1..BINS).rev() {
                 count += bins[k].0;
                 rlo = rlo.min(bins[k].1);
                 rhi = rhi.max(bins[k].2);
                 right[k] = (count, half_area(rlo, rhi));
             }
-            let (mut count, mut llo, mut lhi) =
-                (0, Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+            let (mut count, mut llo, mut lhi) = (
+                0,
+                Vec3::splat(f64::INFINITY),
+                Vec3::splat(f64::NEG_INFINITY),
+            );
             for k in 0..BINS - 1 {
                 count += bins[k].0;
                 llo = llo.min(bins[k].1);
@@ -242,11 +251,7 @@ impl Bvh {
             return None;
         }
         let o = [origin.x as f32, origin.y as f32, origin.z as f32];
-        let inv = [
-            1.0 / dir.x as f32,
-            1.0 / dir.y as f32,
-            1.0 / dir.z as f32,
-        ];
+        let inv = [1.0 / dir.x as f32, 1.0 / dir.y as f32, 1.0 / dir.z as f32];
         // The f32 slab test's own rounding (origin, 1/dir, products: a few ulps of the
         // coordinates) is covered by the boxes' padding; a box entered up to `slack` past the
         // best hit is still visited.

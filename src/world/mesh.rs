@@ -141,13 +141,13 @@ pub fn parse_obj(bytes: &[u8]) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), MeshError> 
         ignore_lines: true,
     };
     let mut reader = std::io::BufReader::new(bytes);
-    let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| {
-        Err(tobj::LoadError::OpenFileFailed)
-    })
-    .map_err(|e| MeshError::Malformed {
-        format: "OBJ",
-        message: e.to_string(),
-    })?;
+    let (models, _) =
+        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
+            |e| MeshError::Malformed {
+                format: "OBJ",
+                message: e.to_string(),
+            },
+        )?;
     let (mut vertices, mut triangles) = (Vec::new(), Vec::new());
     for m in &models {
         let base = vertices.len() as u64;
@@ -402,7 +402,12 @@ impl TriMesh {
         }
         let boxes: Vec<(Vec3, Vec3)> = tris
             .iter()
-            .map(|t| (t.v[0].min(t.v[1]).min(t.v[2]), t.v[0].max(t.v[1]).max(t.v[2])))
+            .map(|t| {
+                (
+                    t.v[0].min(t.v[1]).min(t.v[2]),
+                    t.v[0].max(t.v[1]).max(t.v[2]),
+                )
+            })
             .collect();
         let indices = tris.iter().map(|t| t.idx).collect();
         let mut bvh = Bvh::build(&boxes);
@@ -582,8 +587,9 @@ impl TriMesh {
     ) -> f64 {
         let axes = Mat3::from_quat(rot);
         let n = centre.gradient;
-        let reach =
-            half.x * axes.x_axis.dot(n).abs() + half.y * axes.y_axis.dot(n).abs() + half.z * axes.z_axis.dot(n).abs();
+        let reach = half.x * axes.x_axis.dot(n).abs()
+            + half.y * axes.y_axis.dot(n).abs()
+            + half.z * axes.z_axis.dot(n).abs();
         let lower = centre.distance - reach;
         if centre.distance <= 0.0 {
             return lower.min(0.0);
@@ -754,7 +760,10 @@ mod tests {
             let b = prim.signed_distance(p, Vec3::ZERO);
             // THEN the distance agrees to rounding, its sign too, and so does the gradient
             // where it is defined (away from the medial surface inside)
-            assert!((m.distance - b.distance).abs() < 1e-12, "{p}: {m:?} vs {b:?}");
+            assert!(
+                (m.distance - b.distance).abs() < 1e-12,
+                "{p}: {m:?} vs {b:?}"
+            );
             if b.distance > 1e-9 {
                 assert!((m.gradient - b.gradient).length() < 1e-9, "{p}");
             }
@@ -786,7 +795,11 @@ mod tests {
                 // THEN the hit point is on the box surface and the ray was outside before it
                 let q = o + d * t;
                 assert!(prim.signed_distance(q, Vec3::ZERO).distance.abs() < 1e-9);
-                assert!(prim.signed_distance(o + d * (t * 0.99), Vec3::ZERO).distance > 0.0);
+                assert!(
+                    prim.signed_distance(o + d * (t * 0.99), Vec3::ZERO)
+                        .distance
+                        > 0.0
+                );
             }
         }
         assert!(hits > 1000, "{hits}");
@@ -826,7 +839,11 @@ mod tests {
             Err(MeshError::Empty)
         ));
         assert!(matches!(
-            TriMesh::new(&[Vec3::ZERO, Vec3::X, Vec3::new(0.0, f64::NAN, 0.0)], &[[0, 1, 2]], 10),
+            TriMesh::new(
+                &[Vec3::ZERO, Vec3::X, Vec3::new(0.0, f64::NAN, 0.0)],
+                &[[0, 1, 2]],
+                10
+            ),
             Err(MeshError::NonFinite { index: 2, .. })
         ));
         assert!(matches!(
@@ -843,4 +860,104 @@ mod tests {
         ));
         assert!(matches!(read_mesh_file("a.ply"), Err(MeshError::Format(_))));
     }
+}
+
+/// Triangles of a primitive at rest (m): a box exactly (12 triangles), a cylinder as a
+/// `segments`-sided prism, a sphere as a UV sphere of `segments` meridians and `segments / 2`
+/// parallels (both inscribed), a mesh as it is. Outward, counter-clockwise.
+pub fn triangulate(p: &super::Primitive, segments: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    use super::Primitive;
+    let n = segments.max(3);
+    match p {
+        Primitive::Cuboid { center, half, yaw } => box_triangles(*center, *half, *yaw),
+        Primitive::Cylinder {
+            center,
+            radius,
+            half_height,
+        } => {
+            let mut v = Vec::with_capacity(2 * n + 2);
+            for k in 0..n {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                let (s, c) = a.sin_cos();
+                v.push(*center + Vec3::new(radius * c, radius * s, -half_height));
+                v.push(*center + Vec3::new(radius * c, radius * s, *half_height));
+            }
+            let (bot, top) = (v.len() as u32, v.len() as u32 + 1);
+            v.push(*center - Vec3::Z * *half_height);
+            v.push(*center + Vec3::Z * *half_height);
+            let mut t = Vec::with_capacity(4 * n);
+            for k in 0..n as u32 {
+                let j = (k + 1) % n as u32;
+                let (b0, t0, b1, t1) = (2 * k, 2 * k + 1, 2 * j, 2 * j + 1);
+                t.push([b0, b1, t1]);
+                t.push([b0, t1, t0]);
+                t.push([bot, b1, b0]);
+                t.push([top, t0, t1]);
+            }
+            (v, t)
+        }
+        Primitive::Sphere { center, radius } => {
+            let (nl, nm) = ((n / 2).max(2), n);
+            let mut v = vec![*center + Vec3::Z * *radius];
+            for i in 1..nl {
+                let th = std::f64::consts::PI * i as f64 / nl as f64;
+                for j in 0..nm {
+                    let ph = std::f64::consts::TAU * j as f64 / nm as f64;
+                    v.push(
+                        *center
+                            + Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos())
+                                * *radius,
+                    );
+                }
+            }
+            v.push(*center - Vec3::Z * *radius);
+            let south = (v.len() - 1) as u32;
+            let ring = |i: usize, j: usize| (1 + (i - 1) * nm + j % nm) as u32;
+            let mut t = Vec::new();
+            for j in 0..nm {
+                t.push([0, ring(1, j), ring(1, j + 1)]);
+                t.push([south, ring(nl - 1, j + 1), ring(nl - 1, j)]);
+            }
+            for i in 1..nl - 1 {
+                for j in 0..nm {
+                    let (a, b, c, d) = (
+                        ring(i, j),
+                        ring(i, j + 1),
+                        ring(i + 1, j),
+                        ring(i + 1, j + 1),
+                    );
+                    t.push([a, c, d]);
+                    t.push([a, d, b]);
+                }
+            }
+            (v, t)
+        }
+        Primitive::Mesh(m) => (m.shape.vertices().to_vec(), m.shape.indices().to_vec()),
+    }
+}
+
+/// A Wavefront OBJ text of named objects (vertices in m, triangles indexing each object's own
+/// vertices from 0), as quadnav writes its meshes.
+pub fn write_obj(header: &str, objects: &[(String, Vec<Vec3>, Vec<[u32; 3]>)]) -> String {
+    let mut out = String::new();
+    for line in header.lines() {
+        out.push_str(&format!("# {line}\n"));
+    }
+    let mut base = 1;
+    for (name, v, t) in objects {
+        out.push_str(&format!("o {name}\n"));
+        for p in v {
+            out.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+        }
+        for tri in t {
+            out.push_str(&format!(
+                "f {} {} {}\n",
+                tri[0] as usize + base,
+                tri[1] as usize + base,
+                tri[2] as usize + base
+            ));
+        }
+        base += v.len();
+    }
+    out
 }

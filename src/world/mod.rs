@@ -19,10 +19,10 @@ pub mod shapes;
 
 pub use known::KnownWorld;
 pub use mesh::{Mesh, MeshError, MeshSource, TriMesh};
-pub use raycast::{RayHit, RayScene};
 pub use motion::Motion;
 pub use obstacle::Obstacle;
 pub use query::{BodyDistance, BodyPose, QueryScratch, SensedObstacle};
+pub use raycast::{RayHit, RayScene};
 pub use shapes::{box_sdf, Primitive, SignedDistance};
 
 use crate::math::Vec3;

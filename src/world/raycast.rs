@@ -150,8 +150,8 @@ impl Primitive {
 /// One part of a static obstacle, as the scene's hierarchy holds it.
 #[derive(Clone, Debug)]
 struct StaticPart {
+    prim: Primitive,
     obstacle: u32,
-    part: u32,
     cos_sin: (f64, f64),
 }
 
@@ -197,18 +197,21 @@ impl RayScene {
                 moving.push(i);
                 continue;
             }
-            let offset = ob.motion.displacement(0.0);
             for (j, c) in ob.cache.iter().enumerate() {
-                boxes.push((c.lo + offset, c.hi + offset));
+                boxes.push((c.lo, c.hi));
                 parts.push(StaticPart {
+                    prim: ob.parts[j].clone(),
                     obstacle: i as u32,
-                    part: j as u32,
                     cos_sin: c.cos_sin,
                 });
             }
         }
         let mut bvh = Bvh::build(&boxes);
-        let parts = bvh.order().iter().map(|&k| parts[k as usize].clone()).collect();
+        let parts = bvh
+            .order()
+            .iter()
+            .map(|&k| parts[k as usize].clone())
+            .collect();
         bvh.use_leaf_order();
         RayScene {
             bvh,
@@ -246,8 +249,8 @@ impl RayScene {
         }
         if let Some((t, k)) = self.bvh.cast(origin, dir, best, |k, best| {
             let p = &self.parts[k as usize];
-            let ob = &world.obstacles[p.obstacle as usize];
-            ob.parts[p.part as usize].ray_cast_fast(origin, dir, Vec3::ZERO, best, p.cos_sin)
+            p.prim
+                .ray_cast_fast(origin, dir, Vec3::ZERO, best, p.cos_sin)
         }) {
             best = t;
             hit = Some(RayHit {
@@ -297,7 +300,9 @@ mod tests {
             if p.z <= 0.0 {
                 return Some(t);
             }
-            let s = world.nearest(p, time, false).map_or(f64::INFINITY, |s| s.distance);
+            let s = world
+                .nearest(p, time, false)
+                .map_or(f64::INFINITY, |s| s.distance);
             if s < 1e-9 {
                 return Some(t);
             }
