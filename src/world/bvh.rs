@@ -268,9 +268,7 @@ impl Bvh {
             }
             (t0 <= t1).then_some(t0)
         };
-        if slab(&self.nodes[0], best).is_none() {
-            return None;
-        }
+        slab(&self.nodes[0], best)?;
         let mut stack = [0u32; 64];
         let mut sp = 1usize;
         while sp > 0 {

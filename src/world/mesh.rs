@@ -363,7 +363,7 @@ impl TriMesh {
             let v = idx.map(|i| unique[i as usize]);
             let n = (v[1] - v[0]).cross(v[2] - v[0]);
             let len = n.length();
-            if !(len > 0.0) || idx[0] == idx[1] || idx[1] == idx[2] || idx[0] == idx[2] {
+            if len.is_nan() || len <= 0.0 || idx[0] == idx[1] || idx[1] == idx[2] || idx[0] == idx[2] {
                 continue;
             }
             tris.push(Tri {
@@ -725,6 +725,109 @@ pub fn box_triangles(center: Vec3, half: Vec3, yaw: f64) -> (Vec<Vec3>, Vec<[u32
     (v, t)
 }
 
+/// Triangles of a primitive at rest (m): a box exactly (12 triangles), a cylinder as a
+/// `segments`-sided prism, a sphere as a UV sphere of `segments` meridians and `segments / 2`
+/// parallels (both inscribed), a mesh as it is. Outward, counter-clockwise.
+pub fn triangulate(p: &super::Primitive, segments: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    use super::Primitive;
+    let n = segments.max(3);
+    match p {
+        Primitive::Cuboid { center, half, yaw } => box_triangles(*center, *half, *yaw),
+        Primitive::Cylinder {
+            center,
+            radius,
+            half_height,
+        } => {
+            let mut v = Vec::with_capacity(2 * n + 2);
+            for k in 0..n {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                let (s, c) = a.sin_cos();
+                v.push(*center + Vec3::new(radius * c, radius * s, -half_height));
+                v.push(*center + Vec3::new(radius * c, radius * s, *half_height));
+            }
+            let (bot, top) = (v.len() as u32, v.len() as u32 + 1);
+            v.push(*center - Vec3::Z * *half_height);
+            v.push(*center + Vec3::Z * *half_height);
+            let mut t = Vec::with_capacity(4 * n);
+            for k in 0..n as u32 {
+                let j = (k + 1) % n as u32;
+                let (b0, t0, b1, t1) = (2 * k, 2 * k + 1, 2 * j, 2 * j + 1);
+                t.push([b0, b1, t1]);
+                t.push([b0, t1, t0]);
+                t.push([bot, b1, b0]);
+                t.push([top, t0, t1]);
+            }
+            (v, t)
+        }
+        Primitive::Sphere { center, radius } => {
+            let (nl, nm) = ((n / 2).max(2), n);
+            let mut v = vec![*center + Vec3::Z * *radius];
+            for i in 1..nl {
+                let th = std::f64::consts::PI * i as f64 / nl as f64;
+                for j in 0..nm {
+                    let ph = std::f64::consts::TAU * j as f64 / nm as f64;
+                    v.push(
+                        *center
+                            + Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos())
+                                * *radius,
+                    );
+                }
+            }
+            v.push(*center - Vec3::Z * *radius);
+            let south = (v.len() - 1) as u32;
+            let ring = |i: usize, j: usize| (1 + (i - 1) * nm + j % nm) as u32;
+            let mut t = Vec::new();
+            for j in 0..nm {
+                t.push([0, ring(1, j), ring(1, j + 1)]);
+                t.push([south, ring(nl - 1, j + 1), ring(nl - 1, j)]);
+            }
+            for i in 1..nl - 1 {
+                for j in 0..nm {
+                    let (a, b, c, d) = (
+                        ring(i, j),
+                        ring(i, j + 1),
+                        ring(i + 1, j),
+                        ring(i + 1, j + 1),
+                    );
+                    t.push([a, c, d]);
+                    t.push([a, d, b]);
+                }
+            }
+            (v, t)
+        }
+        Primitive::Mesh(m) => (m.shape.vertices().to_vec(), m.shape.indices().to_vec()),
+    }
+}
+
+/// One named object of an OBJ file: name, vertices (m), triangles (indices from 0).
+pub type ObjObject = (String, Vec<Vec3>, Vec<[u32; 3]>);
+
+/// A Wavefront OBJ text of named objects (vertices in m, triangles indexing each object's own
+/// vertices from 0), as quadnav writes its meshes.
+pub fn write_obj(header: &str, objects: &[ObjObject]) -> String {
+    let mut out = String::new();
+    for line in header.lines() {
+        out.push_str(&format!("# {line}\n"));
+    }
+    let mut base = 1;
+    for (name, v, t) in objects {
+        out.push_str(&format!("o {name}\n"));
+        for p in v {
+            out.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+        }
+        for tri in t {
+            out.push_str(&format!(
+                "f {} {} {}\n",
+                tri[0] as usize + base,
+                tri[1] as usize + base,
+                tri[2] as usize + base
+            ));
+        }
+        base += v.len();
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -860,104 +963,4 @@ mod tests {
         ));
         assert!(matches!(read_mesh_file("a.ply"), Err(MeshError::Format(_))));
     }
-}
-
-/// Triangles of a primitive at rest (m): a box exactly (12 triangles), a cylinder as a
-/// `segments`-sided prism, a sphere as a UV sphere of `segments` meridians and `segments / 2`
-/// parallels (both inscribed), a mesh as it is. Outward, counter-clockwise.
-pub fn triangulate(p: &super::Primitive, segments: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    use super::Primitive;
-    let n = segments.max(3);
-    match p {
-        Primitive::Cuboid { center, half, yaw } => box_triangles(*center, *half, *yaw),
-        Primitive::Cylinder {
-            center,
-            radius,
-            half_height,
-        } => {
-            let mut v = Vec::with_capacity(2 * n + 2);
-            for k in 0..n {
-                let a = std::f64::consts::TAU * k as f64 / n as f64;
-                let (s, c) = a.sin_cos();
-                v.push(*center + Vec3::new(radius * c, radius * s, -half_height));
-                v.push(*center + Vec3::new(radius * c, radius * s, *half_height));
-            }
-            let (bot, top) = (v.len() as u32, v.len() as u32 + 1);
-            v.push(*center - Vec3::Z * *half_height);
-            v.push(*center + Vec3::Z * *half_height);
-            let mut t = Vec::with_capacity(4 * n);
-            for k in 0..n as u32 {
-                let j = (k + 1) % n as u32;
-                let (b0, t0, b1, t1) = (2 * k, 2 * k + 1, 2 * j, 2 * j + 1);
-                t.push([b0, b1, t1]);
-                t.push([b0, t1, t0]);
-                t.push([bot, b1, b0]);
-                t.push([top, t0, t1]);
-            }
-            (v, t)
-        }
-        Primitive::Sphere { center, radius } => {
-            let (nl, nm) = ((n / 2).max(2), n);
-            let mut v = vec![*center + Vec3::Z * *radius];
-            for i in 1..nl {
-                let th = std::f64::consts::PI * i as f64 / nl as f64;
-                for j in 0..nm {
-                    let ph = std::f64::consts::TAU * j as f64 / nm as f64;
-                    v.push(
-                        *center
-                            + Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos())
-                                * *radius,
-                    );
-                }
-            }
-            v.push(*center - Vec3::Z * *radius);
-            let south = (v.len() - 1) as u32;
-            let ring = |i: usize, j: usize| (1 + (i - 1) * nm + j % nm) as u32;
-            let mut t = Vec::new();
-            for j in 0..nm {
-                t.push([0, ring(1, j), ring(1, j + 1)]);
-                t.push([south, ring(nl - 1, j + 1), ring(nl - 1, j)]);
-            }
-            for i in 1..nl - 1 {
-                for j in 0..nm {
-                    let (a, b, c, d) = (
-                        ring(i, j),
-                        ring(i, j + 1),
-                        ring(i + 1, j),
-                        ring(i + 1, j + 1),
-                    );
-                    t.push([a, c, d]);
-                    t.push([a, d, b]);
-                }
-            }
-            (v, t)
-        }
-        Primitive::Mesh(m) => (m.shape.vertices().to_vec(), m.shape.indices().to_vec()),
-    }
-}
-
-/// A Wavefront OBJ text of named objects (vertices in m, triangles indexing each object's own
-/// vertices from 0), as quadnav writes its meshes.
-pub fn write_obj(header: &str, objects: &[(String, Vec<Vec3>, Vec<[u32; 3]>)]) -> String {
-    let mut out = String::new();
-    for line in header.lines() {
-        out.push_str(&format!("# {line}\n"));
-    }
-    let mut base = 1;
-    for (name, v, t) in objects {
-        out.push_str(&format!("o {name}\n"));
-        for p in v {
-            out.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
-        }
-        for tri in t {
-            out.push_str(&format!(
-                "f {} {} {}\n",
-                tri[0] as usize + base,
-                tri[1] as usize + base,
-                tri[2] as usize + base
-            ));
-        }
-        base += v.len();
-    }
-    out
 }

@@ -1,0 +1,130 @@
+//! Rays per second of quadnav's ray casting on the office, the yardstick of
+//! `bench/open3d/compare.sh`: a 64 × 48 depth camera (87° × 58°) from 2 000 seeded poses inside
+//! the office (6 144 000 rays), cast on the office's primitives (analytic) and on the office
+//! triangulated (boxes exactly, cylinders 32-sided, spheres 24 × 12: one mesh), on 1 and 2
+//! threads, best of 5.
+//!
+//! `cargo run --release --example raycast_bench -- [OUT_DIR]` also writes `OUT_DIR/office.obj`
+//! and `OUT_DIR/rays.f32` (origin and direction per ray, little-endian f32) for Open3D.
+
+use quadnav::math::Vec3;
+use quadnav::perception::{DepthConfig, RayPattern};
+use quadnav::world::mesh::{triangulate, Mesh, MeshSource, TriMesh};
+use quadnav::world::{Motion, Obstacle, Primitive, RayScene, World};
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+fn rays() -> Vec<(Vec3, Vec3)> {
+    let pattern = RayPattern::depth(&DepthConfig::default());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut out = Vec::with_capacity(2000 * pattern.dirs.len());
+    for _ in 0..2000 {
+        let p = Vec3::new(
+            rng.random_range(0.3..9.7),
+            rng.random_range(0.3..7.7),
+            rng.random_range(0.5..2.0),
+        );
+        let yaw: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        let r = quadnav::math::Mat3::from_rotation_z(yaw);
+        for d in &pattern.dirs {
+            out.push((p, r * *d));
+        }
+    }
+    out
+}
+
+fn rate(world: &World, scene: &RayScene, rays: &[(Vec3, Vec3)], threads: usize) -> (f64, f64) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut best = f64::INFINITY;
+    let mut hits = 0;
+    for _ in 0..5 {
+        let t = std::time::Instant::now();
+        hits = pool.install(|| {
+            rays.par_chunks(4096)
+                .map(|c| {
+                    c.iter()
+                        .filter(|(o, d)| scene.cast(world, *o, *d, 1e3, 0.0).is_some())
+                        .count()
+                })
+                .sum::<usize>()
+        });
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    (rays.len() as f64 / best, hits as f64 / rays.len() as f64)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let out = std::env::args().nth(1);
+    let office = quadnav::scene::load("office", [])?;
+    let world = office.world.clone();
+    // The office triangulated into one mesh.
+    let (mut v, mut t) = (Vec::new(), Vec::new());
+    for ob in &world.obstacles {
+        for p in ob.parts() {
+            let seg = if matches!(p, Primitive::Sphere { .. }) {
+                24
+            } else {
+                32
+            };
+            let (pv, pt) = triangulate(p, seg);
+            let base = v.len() as u32;
+            v.extend(pv);
+            t.extend(pt.into_iter().map(|k| k.map(|i| i + base)));
+        }
+    }
+    let tri = TriMesh::new(&v, &t, 1_000_000)?;
+    let n_tri = tri.triangle_count();
+    let mesh_world = World::new(vec![Obstacle::new(
+        "office",
+        vec![Primitive::Mesh(Arc::new(Mesh {
+            source: MeshSource::Inline,
+            shape: tri,
+        }))],
+        true,
+        Motion::Static,
+    )]);
+    let rays = rays();
+    if let Some(dir) = out {
+        let dir = std::path::Path::new(&dir);
+        std::fs::create_dir_all(dir)?;
+        let obj =
+            quadnav::world::mesh::write_obj("the office triangulated", &[("office".into(), v, t)]);
+        std::fs::write(dir.join("office.obj"), obj)?;
+        let mut bytes = Vec::with_capacity(rays.len() * 24);
+        for (o, d) in &rays {
+            for x in [o.x, o.y, o.z, d.x, d.y, d.z] {
+                bytes.extend_from_slice(&(x as f32).to_le_bytes());
+            }
+        }
+        std::fs::write(dir.join("rays.f32"), bytes)?;
+    }
+    // No ground: Open3D's scene has none either.
+    let prim = RayScene::new(&world).without_ground();
+    let mesh = RayScene::new(&mesh_world).without_ground();
+    println!(
+        "{} rays (64x48 camera, 2000 poses); office: {} primitives, {n_tri} triangles",
+        rays.len(),
+        world
+            .obstacles
+            .iter()
+            .map(|o| o.parts().len())
+            .sum::<usize>()
+    );
+    for threads in [1, 2] {
+        let (r, h) = rate(&world, &prim, &rays, threads);
+        println!(
+            "quadnav primitives, {threads} thread(s): {:.2} M rays/s, hit fraction {h:.2}",
+            r / 1e6
+        );
+        let (r, h) = rate(&mesh_world, &mesh, &rays, threads);
+        println!(
+            "quadnav mesh,       {threads} thread(s): {:.2} M rays/s, hit fraction {h:.2}",
+            r / 1e6
+        );
+    }
+    Ok(())
+}
