@@ -2,14 +2,14 @@
 //! a module at the same layer or below, so no two modules import each other.
 //!
 //! The layers, bottom up, as the method reads: math, vehicle, disturbance, estimation,
-//! planning, world, repulsion, safety, control, sim, replan, scene, experiment, record, output,
-//! generate, campaign, swarm, report. (The binary's `src/cli/` sits above them all and is not
-//! part of the library.)
+//! planning, world, repulsion, perception, safety, control, sim, replan, scene, experiment,
+//! record, output, generate, campaign, swarm, report. (The binary's `src/cli/` sits above them
+//! all and is not part of the library.)
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const LAYERS: [&str; 19] = [
+const LAYERS: [&str; 20] = [
     "math",
     "vehicle",
     "disturbance",
@@ -17,6 +17,7 @@ const LAYERS: [&str; 19] = [
     "planning",
     "world",
     "repulsion",
+    "perception",
     "safety",
     "control",
     "sim",
