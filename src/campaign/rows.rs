@@ -247,6 +247,24 @@ pub const COLUMNS: &[Column] = &[
         "left_workspace_s",
         Access::MaybeReal(|f| f.left_workspace_s, |f, v| f.left_workspace_s = v),
     ),
+    col(
+        "min_sensed_clearance_m",
+        Access::MaybeReal(
+            |f| f.min_sensed_clearance_m,
+            |f, v| f.min_sensed_clearance_m = v,
+        ),
+    ),
+    col(
+        "overestimate_steps",
+        Access::Count(|f| f.overestimate_steps, |f, v| f.overestimate_steps = v),
+    ),
+    col(
+        "visibility_limited_s",
+        Access::MaybeReal(
+            |f| f.visibility_limited_s,
+            |f, v| f.visibility_limited_s = v,
+        ),
+    ),
 ];
 
 impl Column {
@@ -423,6 +441,15 @@ pub struct Flown {
     pub max_closing_speed_mps: Option<f64>,
     /// First time outside the workspace bounds (s).
     pub left_workspace_s: Option<f64>,
+    /// Smallest clearance the vehicle believed it had from its depth camera's or LiDAR's map
+    /// (m; empty with the oracle, or when it never saw a point), beside the true
+    /// `min_eta_min_m`.
+    pub min_sensed_clearance_m: Option<f64>,
+    /// Control steps at which the map's clearance exceeded the true η_min by more than 5 cm
+    /// (0 with the oracle, whose belief is the truth).
+    pub overestimate_steps: u64,
+    /// Time (s) the visibility bound held the vehicle back (empty with the oracle).
+    pub visibility_limited_s: Option<f64>,
 }
 
 impl Flown {
@@ -469,6 +496,16 @@ impl Flown {
                 .map_or(String::new(), |e| e.name().to_string()),
             max_closing_speed_mps: s.max_closing_speed_mps.and_then(fin),
             left_workspace_s: s.left_workspace_s.and_then(fin),
+            min_sensed_clearance_m: s
+                .perception
+                .as_ref()
+                .and_then(|p| p.min_sensed_clearance_m)
+                .and_then(fin),
+            overestimate_steps: s
+                .perception
+                .as_ref()
+                .map_or(0, |p| p.overestimate_steps as u64),
+            visibility_limited_s: s.perception.as_ref().map(|p| p.visibility_limited_s),
         }
     }
 }
@@ -650,6 +687,9 @@ mod tests {
                 envelope_exit: "speed".into(),
                 max_closing_speed_mps: Some(6.5),
                 left_workspace_s: Some(12.5),
+                min_sensed_clearance_m: Some(0.375),
+                overestimate_steps: 8,
+                visibility_limited_s: Some(1.5),
             }),
         };
         // WHEN it is written and read back THEN it is the same row, one field per column
