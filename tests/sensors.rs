@@ -330,3 +330,82 @@ fn given_a_blind_corner_then_the_visibility_bound_slows_the_vehicle_and_says_so(
     assert_eq!(with.contacts, 0);
     assert!(with.reached_goal);
 }
+
+#[test]
+fn given_a_depth_flight_with_its_log_then_its_map_frames_lie_on_the_obstacles_and_replay() {
+    // GIVEN the office flown by vrf+cbf with the depth camera (without its range noise, so
+    // that each point is where its ray met a surface), the log kept
+    let s = scene::load(
+        "office",
+        ["sensing.model=depth", "sensing.depth.noise_at_1m_m=0"],
+    )
+    .unwrap();
+    let p = prepare(s).unwrap();
+    let f = p.fly("vrf+cbf".parse::<ControllerSpec>().unwrap());
+    // THEN the flight keeps its map about 5 times a second, in time order
+    let frames = &f.sensed;
+    let span = f.summary.flight_time_s;
+    assert!(
+        frames.len() as f64 >= 4.0 * span,
+        "{} frames in {span} s",
+        frames.len()
+    );
+    assert!(frames.windows(2).all(|w| w[1].t - w[0].t >= 0.2 - 1e-9));
+    // AND every point is on an obstacle's surface (the office does not move)
+    let world = &p.scene.world;
+    let mut n = 0usize;
+    for fr in frames {
+        for q in &fr.points {
+            let d = world
+                .nearest(*q, fr.t, false)
+                .map_or(f64::INFINITY, |s| s.distance.abs());
+            assert!(
+                d < 1e-6,
+                "point {q} at {} s is {d} m from every surface",
+                fr.t
+            );
+            n += 1;
+        }
+    }
+    assert!(n > 1000, "{n} points");
+    // AND the recording carries them as the vehicle's point clouds
+    let bytes = quadnav::record::record_flight(&p, &f).unwrap();
+    let d = quadnav::record::describe(&bytes).unwrap();
+    let t = d
+        .topics
+        .iter()
+        .find(|t| t.topic == "/vrf_cbf/points")
+        .expect("a points topic");
+    assert_eq!(t.messages, frames.len() as u64);
+    // AND without the log, or with the oracle, nothing is kept
+    assert!(p
+        .fly_with_options(
+            "vrf+cbf".parse::<ControllerSpec>().unwrap(),
+            &quadnav::sim::FlightOptions::summary_only()
+        )
+        .sensed
+        .is_empty());
+    let o = prepare(scene::load("office", []).unwrap()).unwrap();
+    assert!(o
+        .fly("vrf+cbf".parse::<ControllerSpec>().unwrap())
+        .sensed
+        .is_empty());
+}
+
+#[test]
+fn a_sensed_flight_is_the_same_in_every_run() {
+    // GIVEN a cluttered scene flown twice with each point sensor (the map's order of points
+    // must not depend on a per-run hash seed)
+    for model in ["depth", "lidar"] {
+        let s = scene::load("outdoor", [format!("sensing.model={model}").as_str()]).unwrap();
+        let p = prepare(s).unwrap();
+        let spec = "vrf+cbf".parse::<ControllerSpec>().unwrap();
+        let (a, b) = (p.fly(spec), p.fly(spec));
+        // THEN the two flights are identical, step by step
+        assert_eq!(a.log.len(), b.log.len(), "{model}");
+        for (x, y) in a.log.iter().zip(&b.log) {
+            assert_eq!(x.position, y.position, "{model} at {} s", x.t);
+        }
+        assert_eq!(a.sensed, b.sensed, "{model}");
+    }
+}

@@ -120,6 +120,7 @@ pub fn fly(prepared: &Prepared, controller: ControllerSpec, keep_log: bool) -> F
         Flight {
             log: Vec::new(),
             summary: prepared.fly_summary(controller),
+            sensed: Vec::new(),
         }
     }
 }

@@ -13,7 +13,14 @@
 use super::config::MapConfig;
 use super::scan::{RayPattern, Return, Scan};
 use crate::math::Vec3;
+use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
+
+/// The map's hasher: SipHash with fixed keys, so the map's iteration order (and with it every
+/// tie the flight breaks by it) is the same in every run — `RandomState` would draw new keys
+/// per map.
+type Fixed = BuildHasherDefault<DefaultHasher>;
 
 /// A point of the map.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,7 +49,7 @@ pub struct NearPoint {
 pub struct LocalMap {
     voxel: f64,
     memory: f64,
-    cells: HashMap<[i32; 3], MapPoint>,
+    cells: HashMap<[i32; 3], MapPoint, Fixed>,
     /// Scratch: keys to remove.
     doomed: Vec<[i32; 3]>,
     /// Scratch: candidates of a query.
@@ -161,7 +168,8 @@ impl LocalMap {
         if self.cells.len() > MAX_CELLS {
             let mut ages: Vec<(f64, [i32; 3])> =
                 self.cells.iter().map(|(k, p)| (p.seen, *k)).collect();
-            ages.sort_by(|a, b| a.0.total_cmp(&b.0));
+            // Oldest first; a scan's points share its time, so the key breaks ties.
+            ages.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             for (_, k) in ages.iter().take(self.cells.len() - MAX_CELLS) {
                 self.cells.remove(k);
             }

@@ -8,6 +8,7 @@
 //!   noise and dropout;
 //! - [`map`]: the local map of sensed points (one per voxel, forgotten after a memory or when
 //!   seen through), the nearest point per direction, the observed free distance;
+//! - [`frames`]: the map over time as a flight's views, GIF and replay draw it;
 //! - [`sensor`]: [`PointSensor`], one vehicle's sensor and map as the closed loop steps it.
 //!
 //! What a point sensor gives the controllers comes from the points alone: no obstacle identity,
@@ -17,11 +18,13 @@
 //! `crate::safety::sensing` exactly as before.
 
 pub mod config;
+pub mod frames;
 pub mod map;
 pub mod scan;
 pub mod sensor;
 
 pub use config::{DepthConfig, LidarConfig, MapConfig, Mount, SensorModel};
+pub use frames::SensedFrame;
 pub use map::{LocalMap, MapPoint, NearPoint, PointCloud};
 pub use scan::{RayPattern, Return, Scan};
 pub use sensor::{PointSensor, PointSensorConfig, MAP_POINT};

@@ -15,12 +15,11 @@
 //! | `/<v>/markers` | `foxglove.SceneUpdate` | t = 0, and at each contact | the body box (in `<v>/body`), the flown path, a red sphere where each contact began |
 //! | `/<v>/forces` | `foxglove.SceneUpdate` | every [`RecordOptions::scene_stride`] control steps | arrows from the body centre: f_r (blue), the safety filter's correction (green), f_e (amber), 0.1 m per N up to 2 m; the reference point r_r (black sphere) |
 //! | `/<v>/state` | `quadnav.FlightState` | every control step | η_min, h(z), thrust, tracking error, speed, force norms, filter flags, for plots |
+//! | `/<v>/points` | `foxglove.PointCloud` | 5 times a second (a depth camera or LiDAR) | the points of the vehicle's map ([`crate::perception::SensedFrame`]), in `world` |
 //! | `/<v>/events` | `foxglove.Log` | at the event | contacts (start, end), filter activity, infeasible QPs, fallbacks, replans, the outcome |
 //!
 //! Several vehicles share one file: each has its own topics and body frame, and the messages
-//! of all are written in time order ([`Recorder`] sorts them). Sensed points will go to
-//! `/<v>/points` (`foxglove.PointCloud`, [`VehicleTopics::points`],
-//! [`foxglove::PointCloud::xyz`]). The file also holds the metadata records `quadnav`
+//! of all are written in time order ([`Recorder`] sorts them). The file also holds the metadata records `quadnav`
 //! (version, scene, vehicles) and `summary/<v>` (the flight's `summary.json` object).
 //!
 //! [`read::describe`] reads a recording back (`quadnav replay FILE.mcap`).
@@ -68,15 +67,27 @@ pub const CORRECTION_COLOR: (u8, u8, u8) = (0, 170, 60);
 pub const EXTERNAL_COLOR: (u8, u8, u8) = (240, 160, 0);
 
 /// The fixed colour of a controller, the same in every figure, scene, page and recording: pd
-/// purple, se3 orange, imp green, srf cyan, vrf blue; any other name grey (8-bit RGB).
+/// purple, se3 orange, imp green, srf cyan, vrf blue; any other name grey (8-bit RGB). A
+/// filtered controller (`vrf+cbf`) has its base's hue, darker (× 0.65), so the filtered and the
+/// plain flights of one base stay apart in a figure.
 pub fn controller_color(name: &str) -> (u8, u8, u8) {
-    match name {
+    let (base, filtered) = match name.split_once('+') {
+        Some((base, _)) => (base, true),
+        None => (name, false),
+    };
+    let c = match base {
         "pd" => (148, 103, 189),
         "se3" => (255, 127, 14),
         "imp" => (44, 160, 44),
         "srf" => (23, 190, 207),
         "vrf" => (31, 119, 180),
-        _ => (127, 127, 127),
+        _ => return (127, 127, 127),
+    };
+    if filtered {
+        let dark = |x: u8| (f64::from(x) * 0.65).round() as u8;
+        (dark(c.0), dark(c.1), dark(c.2))
+    } else {
+        c
     }
 }
 
@@ -161,6 +172,8 @@ pub struct VehicleRecord<'a> {
     pub body_size: Vec3,
     /// Colour (8-bit RGB).
     pub color: (u8, u8, u8),
+    /// What its depth camera or LiDAR had in its map over time (empty: no `/<v>/points`).
+    pub sensed: &'a [crate::perception::SensedFrame],
 }
 
 /// `name` as a topic and frame segment: letters, digits and `_` (others become `_`), so that
@@ -245,6 +258,7 @@ pub fn record_flight(prepared: &Prepared, flight: &Flight) -> Result<Vec<u8>, Re
         summary: Some(&flight.summary),
         body_size: prepared.scene.vehicle.body_size,
         color: controller_color(&flight.summary.controller),
+        sensed: &flight.sensed,
     };
     record(&scene, &[vehicle], &RecordOptions::default())
 }
@@ -484,6 +498,17 @@ fn record_vehicle(
     let forces = rec.channel(&topics.forces, foxglove::SCENE_UPDATE, &meta)?;
     let state = rec.channel(&topics.state, foxglove::FLIGHT_STATE, &meta)?;
     let events = rec.channel(&topics.events, foxglove::LOG, &meta)?;
+    if !v.sensed.is_empty() {
+        let points = rec.channel(&topics.points, foxglove::POINT_CLOUD, &meta)?;
+        for frame in v.sensed {
+            let ns = nanos(frame.t);
+            rec.push(
+                points,
+                ns,
+                &foxglove::PointCloud::xyz(Time::from_nanos(ns), WORLD_FRAME, &frame.points),
+            )?;
+        }
+    }
     if let Some(s) = v.summary {
         rec.metadata(
             &format!("summary/{}", topic_name(v.name)),

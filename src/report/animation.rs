@@ -196,6 +196,16 @@ fn draw_dynamic<DB: DrawingBackend>(
         ))
         .msg()?;
     for f in flights {
+        // What the flight's depth camera or LiDAR has in its map now.
+        if let Some(frame) = crate::perception::frames::frame_at(&f.sensed, t) {
+            super::views::draw_sensed_points(
+                &mut chart,
+                frame.points.iter(),
+                ctrl_rgb(&f.summary.controller),
+            )?;
+        }
+    }
+    for f in flights {
         let Some(row) = row_at(&f.log, t) else {
             continue;
         };
@@ -229,7 +239,9 @@ fn palette() -> Vec<[u8; 3]> {
         let m = |x: u8| (f64::from(x) * a + 255.0 * (1.0 - a)).round() as u8;
         [m(c.0), m(c.1), m(c.2)]
     };
-    for n in ["pd", "se3", "imp", "srf", "vrf"] {
+    for n in [
+        "pd", "se3", "imp", "srf", "vrf", "pd+cbf", "se3+cbf", "imp+cbf", "srf+cbf", "vrf+cbf",
+    ] {
         let c = ctrl_rgb(n);
         p.push([c.0, c.1, c.2]);
         p.push(over_white(c, 0.5));

@@ -237,6 +237,26 @@ pub(crate) fn mesh_footprints(m: &crate::world::Mesh, d: Vec3) -> Vec<Vec<(f64, 
         .collect()
 }
 
+/// Draws a point sensor's map points (m, world) in x–y as dots of `colour` (half over white);
+/// points closer than 2 cm in x–y to one already drawn are skipped.
+pub(crate) fn draw_sensed_points<'p, DB: DrawingBackend>(
+    chart: &mut MapChart<'_, DB>,
+    points: impl Iterator<Item = &'p Vec3>,
+    colour: RGBColor,
+) -> DrawResult {
+    let mut seen = std::collections::BTreeSet::new();
+    let dots: Vec<(f64, f64)> = points
+        .filter(|p| seen.insert(((p.x / 0.02).floor() as i64, (p.y / 0.02).floor() as i64)))
+        .map(|p| (p.x, p.y))
+        .collect();
+    let mix = |x: u8| ((f64::from(x) + 255.0) / 2.0).round() as u8;
+    let dot = RGBColor(mix(colour.0), mix(colour.1), mix(colour.2));
+    chart
+        .draw_series(dots.into_iter().map(|c| Circle::new(c, 1, dot.filled())))
+        .msg()?;
+    Ok(())
+}
+
 /// Fills and outlines one obstacle's footprint at displacement `d`; parts are shaded by how tall
 /// they are relative to `z_span` (m), so a lintel over a doorway is lighter than the wall.
 pub(crate) fn draw_footprint<DB: DrawingBackend>(
@@ -417,6 +437,16 @@ impl Drawing for TopView<'_> {
                 stroke(PATH, 2),
             )))
             .msg()?;
+        let mut has_sensed = false;
+        for f in self.flights {
+            // Every point the flight's depth camera or LiDAR put into its map.
+            has_sensed |= !f.sensed.is_empty();
+            draw_sensed_points(
+                &mut chart,
+                f.sensed.iter().flat_map(|fr| fr.points.iter()),
+                ctrl_rgb(&f.summary.controller),
+            )?;
+        }
         let buckets = 4 * self.layout.w as usize;
         for f in self.flights {
             let pts: Vec<(f64, f64)> = f.log.iter().map(|r| (r.position.x, r.position.y)).collect();
@@ -449,6 +479,9 @@ impl Drawing for TopView<'_> {
         }
         if has_moving {
             entries.push(("moving obstacle track".into(), Glyph::Dashed(UNKNOWN)));
+        }
+        if has_sensed {
+            entries.push(("points sensed (map)".into(), Glyph::Fill(BLACK, 0.35)));
         }
         push_marker_entries(&mut entries, n_contacts > 0);
         draw_legend(&legend, &entries)

@@ -144,6 +144,10 @@ pub struct Flight {
     pub log: Vec<LogRow>,
     /// Figures of the whole run.
     pub summary: Summary,
+    /// What the depth camera's or LiDAR's map held over the flight, 5 frames a second (kept
+    /// with the log; empty with the oracle or without the log).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub sensed: Vec<crate::perception::SensedFrame>,
 }
 
 /// What a flight keeps besides its summary.

@@ -194,6 +194,8 @@ pub struct Stepper {
     facing: Option<f64>,
     /// What the point sensor saw against the truth.
     belief: super::summary::PerceptionSummary,
+    /// The map's frames kept for the views (with the log).
+    frames: Vec<crate::perception::SensedFrame>,
     request: SensingRequest,
     mixer: Option<Mixer>,
     state: State,
@@ -265,6 +267,7 @@ impl Stepper {
             frontier: None,
             facing: None,
             belief: super::summary::PerceptionSummary::new(mission.sensing.model),
+            frames: Vec::new(),
             request,
             mixer: sim.rotor_mixer(),
             state: State::at_rest(reference.start(), start.yaw),
@@ -361,7 +364,17 @@ impl Stepper {
             return;
         };
         let (p, q) = (self.state.position, self.state.attitude);
-        points.update(mission.world, p, q, t);
+        let changed = points.update(mission.world, p, q, t);
+        if changed
+            && self.options.keep_log
+            && self
+                .frames
+                .last()
+                .is_none_or(|f| t - f.t >= crate::perception::frames::FRAME_INTERVAL_S - 1e-9)
+        {
+            self.frames
+                .push(crate::perception::SensedFrame::of_map(points.map(), t));
+        }
         points.obstacles(p, t, range, &mut self.sensed);
         let believed = points.believed_clearance(p, q, self.half);
         self.belief
@@ -696,6 +709,7 @@ impl Stepper {
         Flight {
             log: self.log,
             summary,
+            sensed: self.frames,
         }
     }
 

@@ -102,6 +102,7 @@ pub fn write_fleet(
                 summary: Some(&f.summary),
                 body_size: v.vehicle.body_size,
                 color: crate::record::controller_color(name),
+                sensed: &f.sensed,
             })
             .collect();
         let first = &prepared.fleet.vehicles[0];
