@@ -159,6 +159,13 @@ pub struct FlightOptions {
     /// the exact body distance is skipped on steps where it cannot change the summary.
     /// Default true.
     pub exact_every_step: bool,
+    /// With neither of the above: compute the exact η_min only where it may be a contact
+    /// (η_min <= 0) or, behind the filter, below d_s, not at every new smallest η_min. The
+    /// contacts and the filter's monitor are as with [`FlightOptions::summary_only`], but the
+    /// summary's `min_eta_min_m` is then only a lower bound (exact where it is <= 0): for a loop
+    /// that reads its contacts and never its smallest η_min (the vector environment). Default
+    /// false.
+    pub contacts_only: bool,
 }
 
 impl Default for FlightOptions {
@@ -166,6 +173,7 @@ impl Default for FlightOptions {
         FlightOptions {
             keep_log: true,
             exact_every_step: true,
+            contacts_only: false,
         }
     }
 }
@@ -176,6 +184,17 @@ impl FlightOptions {
         FlightOptions {
             keep_log: false,
             exact_every_step: false,
+            contacts_only: false,
+        }
+    }
+
+    /// [`FlightOptions::summary_only`] with the exact η_min only where it may be a contact
+    /// ([`FlightOptions::contacts_only`]): the same contacts, steps and ends, less work.
+    pub fn contacts_only() -> Self {
+        FlightOptions {
+            keep_log: false,
+            exact_every_step: false,
+            contacts_only: true,
         }
     }
 
@@ -184,6 +203,7 @@ impl FlightOptions {
         FlightOptions {
             keep_log: false,
             exact_every_step: true,
+            contacts_only: false,
         }
     }
 }

@@ -280,12 +280,18 @@ impl Stepper {
         // only the summary does, which changes only at a contact (η_min <= 0) or a new minimum:
         // the exact body-box distance is skipped when its lower bound shows neither can happen
         // (1 nm of slack for rounding), and the summary stays bit-identical.
-        // Behind the filter, the truth monitor needs the exact η_min below d_s too.
+        // Behind the filter, the truth monitor needs the exact η_min below d_s too. With
+        // `contacts_only` the new minima are not needed either: only a contact or d_s.
         let exact_below = if self.options.keep_log || self.options.exact_every_step {
             f64::INFINITY
         } else {
             let d_s = self.last_filter.map_or(0.0, |f| f.safety_distance_m);
-            self.acc.min_eta().max(0.0).max(d_s) + 1e-9
+            let floor = if self.options.contacts_only {
+                0.0
+            } else {
+                self.acc.min_eta().max(0.0)
+            };
+            floor.max(d_s) + 1e-9
         };
         let pose = BodyPose {
             position: self.state.position,
