@@ -54,6 +54,9 @@ pub struct EnvConfig {
 
 /// The agent as a controller of the closed loop: its acceleration through the attitude layer,
 /// optionally behind the CBF-QP safety filter of the `+cbf` controllers.
+// One agent per episode, held in place and stepped every control step: the unfiltered
+// variant's unused bytes cost nothing, a box would cost a pointer chase per step.
+#[allow(clippy::large_enum_variant)]
 pub enum Agent {
     /// Unfiltered.
     Plain(AccelerationCommand),

@@ -11,7 +11,7 @@
 //! flags false. With `replan`, every reset plans the scene again with a planner seed drawn
 //! from that environment's own generator (ChaCha8, seeded at `reset(seed)` with `seed + i`).
 
-use crate::episode::{EnvConfig, Episode};
+use crate::episode::Episode;
 use crate::errors::value_error;
 use crate::flight::PyPlan;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
