@@ -6,9 +6,9 @@
 use quadnav::control::{AccelerationCommand, AttitudeLayer, Controller, Filtered};
 use quadnav::experiment::Prepared;
 use quadnav::math::Vec3;
-use quadnav::planning::RefPoint;
+use quadnav::planning::{RefPoint, Reference};
 use quadnav::safety::cbf;
-use quadnav::sim::{self, FixedReference, FlightOptions, Stepper};
+use quadnav::sim::{self, FixedReference, FlightOptions, ReferenceInput, ReferenceSource, Stepper};
 use quadnav::vehicle::State;
 use quadnav::world::SensedObstacle;
 use std::sync::Arc;
@@ -128,6 +128,26 @@ pub struct StepOut {
     pub diverged: Option<String>,
 }
 
+/// The offline reference as [`FixedReference`] samples it, reusing the point the observation
+/// sampled at the same time: the next step's reference is the current observation's, so one
+/// sample per step instead of two, the same point bit for bit.
+struct Sampled<'a> {
+    reference: &'a Reference,
+    at: Option<(f64, RefPoint)>,
+}
+
+impl ReferenceSource for Sampled<'_> {
+    fn sample(&mut self, input: &ReferenceInput<'_>) -> RefPoint {
+        match self.at {
+            Some((t, r)) if t == input.t => r,
+            _ => self.reference.sample(input.t),
+        }
+    }
+    fn end_time(&self) -> f64 {
+        self.reference.duration()
+    }
+}
+
 /// One episode of the learning environment (see the module documentation).
 pub struct Episode {
     /// The scene, plan and reference flown.
@@ -143,6 +163,8 @@ pub struct Episode {
     done: bool,
     nearest: Vec<SensedObstacle>,
     obs: Vec<f32>,
+    /// The reference point of the observation and its time (s).
+    observed_ref: Option<(f64, RefPoint)>,
 }
 
 impl Episode {
@@ -164,6 +186,7 @@ impl Episode {
             done: true,
             nearest: Vec::new(),
             obs: Vec::new(),
+            observed_ref: None,
         };
         e.set_prepared(prepared);
         e
@@ -178,6 +201,7 @@ impl Episode {
             ((self.prepared.reference.duration() + s.sim.settle_time_s) / dt).round() as usize;
         self.nearest = Vec::with_capacity(s.world.obstacles.len());
         self.stepper = None;
+        self.observed_ref = None;
         self.done = true;
     }
 
@@ -247,12 +271,18 @@ impl Episode {
     pub fn step(&mut self, action: [f64; 3]) -> StepOut {
         let act = normalised(action);
         self.agent.set(acceleration(self.cfg.a_max, action));
-        let p = self.prepared.clone();
-        let mut source = FixedReference(&p.reference);
+        // `prepared` borrowed, not cloned: every environment of a vector shares one `Arc`, and
+        // a clone per step is an atomic on one cache line for all the threads.
+        let p = &*self.prepared;
+        let mut source = Sampled {
+            reference: &p.reference,
+            at: self.observed_ref,
+        };
         let stepper = self.stepper.as_mut().expect("reset before step");
         stepper.step(&p.mission(), self.agent.controller(), &mut source);
         let failed = stepper.divergence().map(ToString::to_string);
         self.observe();
+        let p = &*self.prepared;
         let stepper = self.stepper.as_ref().expect("reset before step");
         let diverged = failed.or_else(|| {
             sim::divergence(stepper.state(), self.tracking_error, &p.scene.sim)
@@ -281,9 +311,10 @@ impl Episode {
     /// The episode's reference now: tracking error, h(z) and the observation at the stepper's
     /// current state.
     fn observe(&mut self) {
-        let p = self.prepared.clone();
+        let p = &*self.prepared;
         let Some(st) = &self.stepper else { return };
         let r = p.reference.sample(st.t());
+        self.observed_ref = Some((st.t(), r));
         let state = *st.state();
         self.tracking_error = (r.position - state.position).length();
         self.cbf_h = cbf(p.d_s, r.position, state.position);
