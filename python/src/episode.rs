@@ -170,7 +170,7 @@ pub struct Episode {
 impl Episode {
     /// An episode (not started: call [`Episode::reset`]) on `prepared` with `options`: the
     /// single environment observes η_min every step ([`FlightOptions::observed`]); the
-    /// vector one only where it decides a contact ([`FlightOptions::summary_only`]), which
+    /// vector one only where it decides a contact ([`FlightOptions::contacts_only`]), which
     /// gives the same observations, rewards and ends.
     pub fn new(prepared: Arc<Prepared>, cfg: EnvConfig, options: FlightOptions) -> Self {
         let agent = Agent::new(&prepared, cfg.safety_filter);

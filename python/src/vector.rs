@@ -47,7 +47,8 @@ impl Slot {
     }
 }
 
-/// What one step wrote for one environment.
+/// What one step wrote for one environment: its results and its `info` entries, taken in the
+/// parallel loop so that the arrays are built from this compact buffer, not from every slot.
 #[derive(Clone, Copy, Default)]
 struct Out {
     reward: f64,
@@ -55,6 +56,23 @@ struct Out {
     truncated: bool,
     diverged: bool,
     reset: bool,
+    t: f64,
+    tracking_error: f64,
+    contacts: i64,
+    in_contact: bool,
+}
+
+impl Out {
+    /// Fills in the `info` entries of `s` after its step or reset.
+    fn with_info(mut self, s: &Slot) -> Self {
+        let e = &s.episode;
+        self.t = e.t();
+        self.tracking_error = e.tracking_error();
+        let c = e.stepper().map(|st| st.contacts());
+        self.contacts = c.map_or(0, |c| c.contacts as i64);
+        self.in_contact = c.is_some_and(|c| c.in_contact);
+        self
+    }
 }
 
 /// The Rust half of `quadnav.vector.QuadnavVectorEnv` (use that class).
@@ -67,16 +85,13 @@ pub struct VectorCore {
     outs: Vec<Out>,
 }
 
-impl VectorCore {
-    /// The observations of every environment, `N × obs_size`.
-    fn obs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let mut all = Vec::with_capacity(self.slots.len() * self.obs_size);
-        for s in &self.slots {
-            all.extend_from_slice(s.episode.obs());
-        }
-        PyArray1::from_vec(py, all).reshape([self.slots.len(), self.obs_size])
-    }
+/// A new `n × obs_size` observation array for the parallel loop to fill (row i is environment
+/// i's observation, written straight into the array's data).
+fn obs_array(py: Python<'_>, n: usize, obs_size: usize) -> Bound<'_, PyArray2<f32>> {
+    PyArray2::<f32>::zeros(py, [n, obs_size], false)
+}
 
+impl VectorCore {
     /// Reads an `N × 3` action array (float32 or float64).
     fn actions(&self, actions: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 3]>> {
         let n = self.slots.len();
@@ -137,7 +152,7 @@ impl VectorCore {
         let base = plan.prepared.clone();
         let slots: Vec<Slot> = (0..num_envs)
             .map(|i| Slot {
-                episode: Episode::new(base.clone(), cfg, FlightOptions::summary_only()),
+                episode: Episode::new(base.clone(), cfg, FlightOptions::contacts_only()),
                 pending_reset: true,
                 rng: ChaCha8Rng::seed_from_u64(i as u64),
             })
@@ -194,16 +209,25 @@ impl VectorCore {
             }
         }
         let (base, replan) = (self.base.clone(), self.replan);
+        let obs = obs_array(py, self.slots.len(), self.obs_size);
+        // SAFETY: `obs` was just created, C-contiguous, and no other view of it exists until it
+        // is returned, after the loop that fills it.
+        let rows = unsafe { obs.as_slice_mut() }.expect("a new array is contiguous");
         let slots = &mut self.slots;
         py.detach(|| {
-            slots.par_iter_mut().enumerate().for_each(|(i, s)| {
-                if let Some(seeds) = &seeds {
-                    s.rng = ChaCha8Rng::seed_from_u64(seeds[i]);
-                }
-                s.reset(&base, replan);
-            })
+            slots
+                .par_iter_mut()
+                .zip(rows.par_chunks_mut(self.obs_size))
+                .enumerate()
+                .for_each(|(i, (s, row))| {
+                    if let Some(seeds) = &seeds {
+                        s.rng = ChaCha8Rng::seed_from_u64(seeds[i]);
+                    }
+                    s.reset(&base, replan);
+                    row.copy_from_slice(s.episode.obs());
+                })
         });
-        self.obs(py)
+        Ok(obs)
     }
 
     /// One control step of every environment (autoreset as the module says). Returns
@@ -223,88 +247,70 @@ impl VectorCore {
         Bound<'py, PyDict>,
     )> {
         let actions = self.actions(actions)?;
-        for (i, a) in actions.iter().enumerate() {
-            crate::env::finite_action(&format!("actions[{i}]"), *a)?;
+        // The name is formatted only for a refused action (not one string per environment
+        // per step).
+        if let Some(i) = actions
+            .iter()
+            .position(|a| !a.iter().all(|x| x.is_finite()))
+        {
+            crate::env::finite_action(&format!("actions[{i}]"), actions[i])?;
         }
         let (base, replan) = (self.base.clone(), self.replan);
         let n = self.slots.len();
         let min_len = (n / (4 * rayon::current_num_threads())).max(1);
+        let obs = obs_array(py, n, self.obs_size);
+        // SAFETY: as in `reset`.
+        let rows = unsafe { obs.as_slice_mut() }.expect("a new array is contiguous");
         let (slots, outs) = (&mut self.slots, &mut self.outs);
         py.detach(|| {
             slots
                 .par_iter_mut()
                 .zip(outs.par_iter_mut())
                 .zip(actions.par_iter())
+                .zip(rows.par_chunks_mut(self.obs_size))
                 .with_min_len(min_len)
-                .for_each(|((s, o), a)| {
+                .for_each(|(((s, o), a), row)| {
                     if s.pending_reset || s.episode.done() {
                         s.reset(&base, replan);
                         *o = Out {
                             reset: true,
                             ..Out::default()
                         };
-                        return;
+                    } else {
+                        let r = s.episode.step(*a);
+                        *o = Out {
+                            reward: r.reward,
+                            terminated: r.terminated,
+                            truncated: r.truncated,
+                            diverged: r.diverged.is_some(),
+                            ..Out::default()
+                        };
+                        s.pending_reset = r.terminated || r.truncated;
                     }
-                    let r = s.episode.step(*a);
-                    *o = Out {
-                        reward: r.reward,
-                        terminated: r.terminated,
-                        truncated: r.truncated,
-                        diverged: r.diverged.is_some(),
-                        reset: false,
-                    };
-                    s.pending_reset = r.terminated || r.truncated;
+                    *o = o.with_info(s);
+                    row.copy_from_slice(s.episode.obs());
                 })
         });
         let info = PyDict::new(py);
-        let col = |f: fn(&Slot, &Out) -> f64| -> Vec<f64> {
-            self.slots
-                .iter()
-                .zip(&self.outs)
-                .map(|(s, o)| f(s, o))
-                .collect()
-        };
-        info.set_item("t", PyArray1::from_vec(py, col(|s, _| s.episode.t())))?;
+        let outs = &self.outs;
+        let col = |f: fn(&Out) -> f64| -> Vec<f64> { outs.iter().map(f).collect() };
+        let flag = |f: fn(&Out) -> bool| -> Vec<bool> { outs.iter().map(f).collect() };
+        info.set_item("t", PyArray1::from_vec(py, col(|o| o.t)))?;
         info.set_item(
             "tracking_error",
-            PyArray1::from_vec(py, col(|s, _| s.episode.tracking_error())),
+            PyArray1::from_vec(py, col(|o| o.tracking_error)),
         )?;
-        let contacts: Vec<i64> = self
-            .slots
-            .iter()
-            .map(|s| {
-                s.episode
-                    .stepper()
-                    .map_or(0, |st| st.contacts().contacts as i64)
-            })
-            .collect();
+        let contacts: Vec<i64> = outs.iter().map(|o| o.contacts).collect();
         info.set_item("contacts", PyArray1::from_vec(py, contacts))?;
-        let flag = |f: fn(&Slot, &Out) -> bool| -> Vec<bool> {
-            self.slots
-                .iter()
-                .zip(&self.outs)
-                .map(|(s, o)| f(s, o))
-                .collect()
-        };
-        info.set_item(
-            "in_contact",
-            PyArray1::from_vec(
-                py,
-                flag(|s, _| {
-                    s.episode
-                        .stepper()
-                        .is_some_and(|st| st.contacts().in_contact)
-                }),
-            ),
-        )?;
-        info.set_item("diverged", PyArray1::from_vec(py, flag(|_, o| o.diverged)))?;
-        info.set_item("reset", PyArray1::from_vec(py, flag(|_, o| o.reset)))?;
-        let rewards: Vec<f64> = self.outs.iter().map(|o| o.reward).collect();
+        info.set_item("in_contact", PyArray1::from_vec(py, flag(|o| o.in_contact)))?;
+        info.set_item("diverged", PyArray1::from_vec(py, flag(|o| o.diverged)))?;
+        info.set_item("reset", PyArray1::from_vec(py, flag(|o| o.reset)))?;
+        let rewards = col(|o| o.reward);
         Ok((
-            self.obs(py)?,
+            obs,
             PyArray1::from_vec(py, rewards),
-            PyArray1::from_vec(py, flag(|_, o| o.terminated)),
-            PyArray1::from_vec(py, flag(|_, o| o.truncated)),
+            PyArray1::from_vec(py, flag(|o| o.terminated)),
+            PyArray1::from_vec(py, flag(|o| o.truncated)),
             info,
         ))
     }
