@@ -6,9 +6,9 @@
 use quadnav::control::{AccelerationCommand, AttitudeLayer, Controller, Filtered};
 use quadnav::experiment::Prepared;
 use quadnav::math::Vec3;
-use quadnav::planning::RefPoint;
+use quadnav::planning::{RefPoint, Reference};
 use quadnav::safety::cbf;
-use quadnav::sim::{self, FixedReference, FlightOptions, Stepper};
+use quadnav::sim::{self, FixedReference, FlightOptions, ReferenceInput, ReferenceSource, Stepper};
 use quadnav::vehicle::State;
 use quadnav::world::SensedObstacle;
 use std::sync::Arc;
@@ -54,6 +54,9 @@ pub struct EnvConfig {
 
 /// The agent as a controller of the closed loop: its acceleration through the attitude layer,
 /// optionally behind the CBF-QP safety filter of the `+cbf` controllers.
+// One agent per episode, held in place and stepped every control step: the unfiltered
+// variant's unused bytes cost nothing, a box would cost a pointer chase per step.
+#[allow(clippy::large_enum_variant)]
 pub enum Agent {
     /// Unfiltered.
     Plain(AccelerationCommand),
@@ -125,6 +128,26 @@ pub struct StepOut {
     pub diverged: Option<String>,
 }
 
+/// The offline reference as [`FixedReference`] samples it, reusing the point the observation
+/// sampled at the same time: the next step's reference is the current observation's, so one
+/// sample per step instead of two, the same point bit for bit.
+struct Sampled<'a> {
+    reference: &'a Reference,
+    at: Option<(f64, RefPoint)>,
+}
+
+impl ReferenceSource for Sampled<'_> {
+    fn sample(&mut self, input: &ReferenceInput<'_>) -> RefPoint {
+        match self.at {
+            Some((t, r)) if t == input.t => r,
+            _ => self.reference.sample(input.t),
+        }
+    }
+    fn end_time(&self) -> f64 {
+        self.reference.duration()
+    }
+}
+
 /// One episode of the learning environment (see the module documentation).
 pub struct Episode {
     /// The scene, plan and reference flown.
@@ -140,12 +163,14 @@ pub struct Episode {
     done: bool,
     nearest: Vec<SensedObstacle>,
     obs: Vec<f32>,
+    /// The reference point of the observation and its time (s).
+    observed_ref: Option<(f64, RefPoint)>,
 }
 
 impl Episode {
     /// An episode (not started: call [`Episode::reset`]) on `prepared` with `options`: the
     /// single environment observes η_min every step ([`FlightOptions::observed`]); the
-    /// vector one only where it decides a contact ([`FlightOptions::summary_only`]), which
+    /// vector one only where it decides a contact ([`FlightOptions::contacts_only`]), which
     /// gives the same observations, rewards and ends.
     pub fn new(prepared: Arc<Prepared>, cfg: EnvConfig, options: FlightOptions) -> Self {
         let agent = Agent::new(&prepared, cfg.safety_filter);
@@ -161,6 +186,7 @@ impl Episode {
             done: true,
             nearest: Vec::new(),
             obs: Vec::new(),
+            observed_ref: None,
         };
         e.set_prepared(prepared);
         e
@@ -175,6 +201,7 @@ impl Episode {
             ((self.prepared.reference.duration() + s.sim.settle_time_s) / dt).round() as usize;
         self.nearest = Vec::with_capacity(s.world.obstacles.len());
         self.stepper = None;
+        self.observed_ref = None;
         self.done = true;
     }
 
@@ -244,12 +271,18 @@ impl Episode {
     pub fn step(&mut self, action: [f64; 3]) -> StepOut {
         let act = normalised(action);
         self.agent.set(acceleration(self.cfg.a_max, action));
-        let p = self.prepared.clone();
-        let mut source = FixedReference(&p.reference);
+        // `prepared` borrowed, not cloned: every environment of a vector shares one `Arc`, and
+        // a clone per step is an atomic on one cache line for all the threads.
+        let p = &*self.prepared;
+        let mut source = Sampled {
+            reference: &p.reference,
+            at: self.observed_ref,
+        };
         let stepper = self.stepper.as_mut().expect("reset before step");
         stepper.step(&p.mission(), self.agent.controller(), &mut source);
         let failed = stepper.divergence().map(ToString::to_string);
         self.observe();
+        let p = &*self.prepared;
         let stepper = self.stepper.as_ref().expect("reset before step");
         let diverged = failed.or_else(|| {
             sim::divergence(stepper.state(), self.tracking_error, &p.scene.sim)
@@ -278,9 +311,10 @@ impl Episode {
     /// The episode's reference now: tracking error, h(z) and the observation at the stepper's
     /// current state.
     fn observe(&mut self) {
-        let p = self.prepared.clone();
+        let p = &*self.prepared;
         let Some(st) = &self.stepper else { return };
         let r = p.reference.sample(st.t());
+        self.observed_ref = Some((st.t(), r));
         let state = *st.state();
         self.tracking_error = (r.position - state.position).length();
         self.cbf_h = cbf(p.d_s, r.position, state.position);

@@ -304,12 +304,18 @@ impl Stepper {
         // (1 nm of slack for rounding), and the summary stays bit-identical.
         // Behind the filter, the truth monitor needs the exact η_min below d_s too; with a
         // point sensor the believed clearance is compared with the exact η_min every step.
+        // With `contacts_only` the new minima are not needed either: only a contact or d_s.
         let exact_below =
             if self.options.keep_log || self.options.exact_every_step || self.points.is_some() {
                 f64::INFINITY
             } else {
                 let d_s = self.last_filter.map_or(0.0, |f| f.safety_distance_m);
-                self.acc.min_eta().max(0.0).max(d_s) + 1e-9
+                let floor = if self.options.contacts_only {
+                    0.0
+                } else {
+                    self.acc.min_eta().max(0.0)
+                };
+                floor.max(d_s) + 1e-9
             };
         let pose = BodyPose {
             position: self.state.position,
