@@ -268,12 +268,19 @@ impl Bvh {
             }
             (t0 <= t1).then_some(t0)
         };
-        slab(&self.nodes[0], best)?;
-        let mut stack = [0u32; 64];
+        let t_root = slab(&self.nodes[0], best)?;
+        // Each entry carries the box's entry distance: a box popped after a nearer hit was
+        // found beyond it is skipped without testing its children or items.
+        let mut stack = [(0u32, 0.0f32); 64];
+        stack[0] = (0, t_root);
         let mut sp = 1usize;
         while sp > 0 {
             sp -= 1;
-            let node = &self.nodes[stack[sp] as usize];
+            let (index, entry) = stack[sp];
+            if f64::from(entry) > best * 1.000_001 + 1e-6 {
+                continue;
+            }
+            let node = &self.nodes[index as usize];
             if node.count > 0 {
                 let (a, b) = (node.first as usize, (node.first + node.count) as usize);
                 for &item in &self.order[a..b] {
@@ -292,7 +299,11 @@ impl Bvh {
             match (tl, tr) {
                 (Some(a), Some(b)) => {
                     // Far child first on the stack, so the near one is popped next.
-                    let (near, far) = if a <= b { (l, r) } else { (r, l) };
+                    let (near, far) = if a <= b {
+                        ((l, a), (r, b))
+                    } else {
+                        ((r, b), (l, a))
+                    };
                     if sp + 2 > stack.len() {
                         // Deeper than any tree of up to 2^60 items: cannot happen.
                         continue;
@@ -301,12 +312,12 @@ impl Bvh {
                     stack[sp + 1] = near;
                     sp += 2;
                 }
-                (Some(_), None) => {
-                    stack[sp] = l;
+                (Some(a), None) => {
+                    stack[sp] = (l, a);
                     sp += 1;
                 }
-                (None, Some(_)) => {
-                    stack[sp] = r;
+                (None, Some(b)) => {
+                    stack[sp] = (r, b);
                     sp += 1;
                 }
                 (None, None) => {}

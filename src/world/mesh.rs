@@ -271,6 +271,8 @@ pub struct TriMesh {
     indices: Vec<[u32; 3]>,
     /// Triangles in the hierarchy's leaf order.
     tris: Vec<Tri>,
+    /// The same triangles for ray casts, compact: `a`, `b − a`, `c − a` (m).
+    ray: Vec<[Vec3; 3]>,
     /// Angle-weighted pseudo-normal of each vertex.
     vertex_normals: Vec<Vec3>,
     bvh: Bvh,
@@ -431,10 +433,15 @@ impl TriMesh {
             .flat_map(|t| t.v)
             .map(|v| (v - center).length())
             .fold(0.0, f64::max);
+        let ray = tris
+            .iter()
+            .map(|t| [t.v[0], t.v[1] - t.v[0], t.v[2] - t.v[0]])
+            .collect();
         Ok(TriMesh {
             vertices: unique,
             indices,
             tris,
+            ray,
             vertex_normals,
             bvh,
             lo,
@@ -568,7 +575,7 @@ impl TriMesh {
     pub fn ray_cast(&self, origin: Vec3, dir: Vec3, t_max: f64) -> Option<f64> {
         self.bvh
             .cast(origin, dir, t_max, |i, best| {
-                ray_triangle(origin, dir, &self.tris[i as usize].v, best)
+                ray_edges(origin, dir, &self.ray[i as usize], best)
             })
             .map(|(t, _)| t)
     }
@@ -637,11 +644,12 @@ impl TriMesh {
     }
 }
 
-/// Möller–Trumbore ray–triangle intersection: `t` in `[0, t_max)` of the hit, either side.
+/// Möller–Trumbore ray–triangle intersection: `t` in `[0, t_max)` of the hit, either side, of
+/// the triangle given as its first vertex and its two edges from it (`a`, `b − a`, `c − a`),
+/// as a mesh keeps them for ray casts.
 #[inline]
-pub(crate) fn ray_triangle(o: Vec3, d: Vec3, [a, b, c]: &[Vec3; 3], t_max: f64) -> Option<f64> {
-    let e1 = *b - *a;
-    let e2 = *c - *a;
+fn ray_edges(o: Vec3, d: Vec3, [a, e1, e2]: &[Vec3; 3], t_max: f64) -> Option<f64> {
+    let (e1, e2) = (*e1, *e2);
     let p = d.cross(e2);
     let det = e1.dot(p);
     if det.abs() < 1e-300 {
