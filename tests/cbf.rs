@@ -316,6 +316,7 @@ fn the_ground_row_pinches_a_flat_obstacle_descending_from_straight_above() {
                         velocity: -Vec3::Z * w,
                         acceleration: Vec3::ZERO,
                         share: 1.0,
+                        pair: None,
                     }];
                     let state = FilterState {
                         position: Vec3::new(0.0, 0.0, b_g + HALF.z),

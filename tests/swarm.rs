@@ -246,6 +246,21 @@ fn bad_fleet_files_name_the_field_and_what_is_allowed() {
         e.contains("fleet.responsibility") && e.contains("(0, 1]"),
         "{e}"
     );
+    for bad in ["0", "-1", "nan", "1e5"] {
+        for field in [
+            "fleet.pair_braking_mps2",
+            "fleet.pair_approach_rate_per_s",
+            "fleet.pair_rate_per_s",
+        ] {
+            let e = err(&base, &[&format!("{field}={bad}")]);
+            assert!(e.contains(field) && e.contains("(0, 1e4)"), "{e}");
+        }
+    }
+    let e = err(&base, &["fleet.pair_barrier=quadratic"]);
+    assert!(
+        e.contains("pair_barrier") && e.contains("braking") && e.contains("exponential"),
+        "{e}"
+    );
     let e = err(&base, &["vehicle.1.name=a"]);
     assert!(e.contains("vehicle[1].name"), "{e}");
     let e = err(&base, &["vehicle.0.mass=-1"]);

@@ -29,7 +29,16 @@
 //!   A. D. Ames, M. Egerstedt, "Safe certificate-based maneuvers for teams of quadrotors using
 //!   differential flatness", ICRA 2017 (arXiv 1702.01075): each vehicle
 //!   enforces `n_ijᵀ a ≥ s B_ij` with its share s ([`SensedPrimitive::share`], ½ by default),
-//!   so that the two rows add up to the pair's (n_ji = −n_ij) without any exchange of commands.
+//!   so that the two rows add up to the pair's (n_ji = −n_ij) without any exchange of commands;
+//! - by default (`[fleet] pair_barrier = "braking"`, [`PairRow::Braking`]) the pair's barrier is
+//!   not `b_ij` under the exponential law but a braking barrier after theirs, which counts on
+//!   each vehicle braking at α: `h_ij = φ(b_ij) + ḃ_ij` with `φ(b) = √(2 A b − A²/λ²)` (A = 2α,
+//!   the pair's braking), joined below `b = A/λ²` by `λ b` (an exponential approach at λ near
+//!   contact, [`braking_profile`]), and the row `ḣ_ij ≥ −γ h_ij`, i.e.
+//!   `n_ijᵀ(a − a_j) ≥ −(ṙ − ṙ_j)ᵀ H (ṙ − ṙ_j) − φ'(b_ij) ḃ_ij − γ h_ij`, shared the same way;
+//!   wherever `h_ij ≥ 0` its right-hand side is at most A, so each half asks at most α along
+//!   the gradient, which the polytope gives in every direction for α up to its least support
+//!   (6.01 m/s² by default): one pair's rows never ask for more than the vehicles can do.
 //!
 //! Actuation: with `u = a + g e3` the specific thrust, `T = m‖u‖ ∈ [T_min, T_max]` and the tilt
 //! `∠(u, e3) ≤ θ_max` are replaced by an inscribed polytope: the N-sided pyramid inscribed in the
@@ -43,7 +52,7 @@
 //! `a = −k1 ṙ` clipped into the actuation set.
 
 use super::qp::{project, QpError, Row};
-use super::sensing::SensedPrimitive;
+use super::sensing::{PairRow, SensedPrimitive};
 use crate::math::{Vec3, GRAVITY};
 use serde::{Deserialize, Serialize};
 
@@ -277,6 +286,22 @@ pub fn ground_tilt(half_z: f64, half_xy: f64, height: f64, margin: f64, max_tilt
     (phi - (room / r).acos()).clamp(0.0, max_tilt)
 }
 
+/// The closing speed φ(b) (m/s) a pair at clearance `b` (m) may keep under the braking barrier
+/// `h = φ(b) + ḃ`, and its slope φ'(b) (s⁻¹): `λ b` up to `b_s = A/λ²`, then the braking curve
+/// `√(2 A b − A²/λ²)` of a pair braking at `accel` = A (m/s²), joined with the same slope at
+/// b_s. Riding `h = 0` asks for the relative deceleration `φ φ'`: `λ² b ≤ A` before b_s, A
+/// after it, so never more than A, and near contact the approach is exponential at λ
+/// (`lambda`, s⁻¹) rather than at full braking, which the attitude's lag would overshoot.
+pub fn braking_profile(b: f64, accel: f64, lambda: f64) -> (f64, f64) {
+    let bs = accel / (lambda * lambda);
+    if b <= bs {
+        (lambda * b, lambda)
+    } else {
+        let phi = (2.0 * accel * b - accel * bs).sqrt();
+        (phi, accel / phi)
+    }
+}
+
 fn arr(v: Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
@@ -370,20 +395,38 @@ impl SafetyFilter {
             let b_dot = p.gradient.dot(rel);
             let curvature = rel.dot(p.hessian * rel);
             min_b = min_b.min(b);
-            let mut bound = if p.share == 1.0 {
-                let mut bound =
-                    p.gradient.dot(p.acceleration - ext) - curvature - k1 * b_dot - k0 * b;
-                if accel_bound > 0.0 {
-                    // An obstacle acceleration a_i' beyond the sensed one, |a_i' − a_i| ≤ A,
-                    // moves b̈ by at most A along the gradient: the row holds for the worst
-                    // (SAFETY.md). A pair's shared row leaves the other vehicle's acceleration
-                    // to the other vehicle's own share instead.
-                    bound += accel_bound;
+            let mut bound = match p.pair {
+                Some(PairRow::Braking {
+                    accel_mps2,
+                    approach_rate_per_s,
+                    rate_per_s,
+                }) => {
+                    // A pair's braking barrier h = φ(b) + ḃ (Wang, Ames, Egerstedt, with the
+                    // approach near contact exponential): ḣ = φ'(b) ḃ + b̈ ≥ −γ h, shared. Both
+                    // vehicles compute the same h from the same b, ḃ; with h ≥ 0 the pair's
+                    // demand is at most A, so each half asks at most A/2 (SAFETY.md §2.1).
+                    let (phi, slope) = braking_profile(b, accel_mps2, approach_rate_per_s);
+                    let h = phi + b_dot;
+                    p.gradient.dot(p.acceleration - ext)
+                        + p.share * (-curvature - slope * b_dot - rate_per_s * h)
                 }
-                bound
-            } else {
-                // A pair's row, shared: this vehicle takes `share` of what the pair needs.
-                p.gradient.dot(p.acceleration - ext) + p.share * (-curvature - k1 * b_dot - k0 * b)
+                Some(PairRow::Exponential) if p.share != 1.0 => {
+                    // A pair's row, shared: this vehicle takes `share` of what the pair needs.
+                    p.gradient.dot(p.acceleration - ext)
+                        + p.share * (-curvature - k1 * b_dot - k0 * b)
+                }
+                _ => {
+                    let mut bound =
+                        p.gradient.dot(p.acceleration - ext) - curvature - k1 * b_dot - k0 * b;
+                    if accel_bound > 0.0 {
+                        // An obstacle acceleration a_i' beyond the sensed one, |a_i' − a_i| ≤ A,
+                        // moves b̈ by at most A along the gradient: the row holds for the worst
+                        // (SAFETY.md). A pair's shared row leaves the other vehicle's
+                        // acceleration to the other vehicle's own share instead.
+                        bound += accel_bound;
+                    }
+                    bound
+                }
             };
             if margin > 0.0 {
                 // An estimated f_e within E of the real one: the row holds for the worst. The
@@ -659,7 +702,59 @@ mod tests {
             velocity: Vec3::ZERO,
             acceleration: Vec3::ZERO,
             share: 1.0,
+            pair: None,
         }
+    }
+
+    #[test]
+    fn a_braking_pair_row_is_feasible_wherever_its_barrier_holds_the_exponential_one_is_not() {
+        // GIVEN another vehicle sensed in direction −n (the gradient n points from it to us),
+        // closing at the fastest speed the braking barrier admits, ḃ = −0.99 φ(b), with
+        // A = 2 × 6 m/s² (the fleet's default; 6.0 ≤ the polytope's least support, 6.01)
+        let reach = filter().body_radius() + 0.05;
+        let pair = |n: Vec3, b: f64, row: PairRow| SensedPrimitive {
+            obstacle: 3,
+            part: 0,
+            distance: b + reach,
+            gradient: n,
+            hessian: Mat3::ZERO,
+            velocity: Vec3::ZERO,
+            acceleration: Vec3::ZERO,
+            share: 0.5,
+            pair: Some(row),
+        };
+        let braking = PairRow::Braking {
+            accel_mps2: 12.0,
+            approach_rate_per_s: 6.0,
+            rate_per_s: 2.0,
+        };
+        let mut exponential_infeasible = 0;
+        for b in [0.01, 0.1, 0.5, 1.0, 2.0, 2.7] {
+            let closing = 0.99 * braking_profile(b, 12.0, 6.0).0;
+            for i in 0..200 {
+                // Directions spread over the sphere (a Fibonacci lattice).
+                let z = 1.0 - (2 * i + 1) as f64 / 200.0;
+                let phi = i as f64 * 2.399_963;
+                let r = (1.0 - z * z).sqrt();
+                let n = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+                let state = |prims: &[SensedPrimitive]| -> bool {
+                    let s = FilterState {
+                        position: Vec3::new(0.0, 0.0, 10.0),
+                        velocity: -n * closing,
+                        primitives: prims,
+                        external_acceleration: Vec3::ZERO,
+                    };
+                    filter().filter(&s, Vec3::ZERO).1.infeasible
+                };
+                // THEN this vehicle's half of the braking row always has a solution
+                assert!(!state(&[pair(n, b, braking)]), "b {b}, n {n}");
+                if state(&[pair(n, b, PairRow::Exponential)]) {
+                    exponential_infeasible += 1;
+                }
+            }
+        }
+        // AND the exponential row at the same states asks for more than the limits give
+        assert!(exponential_infeasible > 50, "{exponential_infeasible}");
     }
 
     #[test]

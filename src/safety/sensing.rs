@@ -66,6 +66,29 @@ pub struct SensedPrimitive {
     /// responsibility (½: each of the two enforces half of the pair's row, Wang, Ames,
     /// Egerstedt 2017; see [`crate::safety::filter`]).
     pub share: f64,
+    /// `Some` for another vehicle of a fleet (a shared pair row, built as said), `None` for an
+    /// obstacle.
+    pub pair: Option<PairRow>,
+}
+
+/// How the filter builds the shared row of a pair of vehicles (`[fleet] pair_barrier`;
+/// docs/SAFETY.md §2.1, [`crate::safety::filter`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PairRow {
+    /// The exponential CBF `b̈ + k1 ḃ + k0 b ≥ 0` on `b_ij`, with the filter's k0, k1: the
+    /// obstacle rows' law, blind to how hard the two can brake.
+    Exponential,
+    /// A braking barrier after Wang, Ames, Egerstedt (2017), `h_ij = φ(b_ij) + ḃ_ij` with φ the
+    /// closing speed from which the pair, braking at A, stops in time (exponential at λ near
+    /// contact, [`crate::safety::filter::braking_profile`]), and the row `ḣ_ij ≥ −γ h_ij`.
+    Braking {
+        /// A (m/s²): the sum of the two vehicles' braking accelerations.
+        accel_mps2: f64,
+        /// λ (s⁻¹): the rate of the exponential approach below `b = A/λ²`.
+        approach_rate_per_s: f64,
+        /// γ (s⁻¹).
+        rate_per_s: f64,
+    },
 }
 
 /// Acceleration (m/s²) of a motion at time `t` (s): `−(2π/P)² d(t)` for a periodic motion, zero
@@ -306,6 +329,7 @@ impl Sensor {
                     velocity,
                     acceleration,
                     share: 1.0,
+                    pair: None,
                 });
             }
         }

@@ -24,6 +24,7 @@ use super::traffic::{Body, Traffic};
 use super::{Flight, FlightOptions, Mission, Outcome, ReferenceSource, Stepper, Summary};
 use crate::control::{Controller, RightHandConfig};
 use crate::math::Vec3;
+use crate::safety::PairRow;
 use crate::world::box_box_distance;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -39,6 +40,23 @@ pub struct FleetConfig {
     /// (Wang, Ames, Egerstedt 2017): ½ when every vehicle runs the filter (the two halves add
     /// up to the pair's row), 1 when a vehicle should not count on the other. Default 0.5.
     pub responsibility: f64,
+    /// How each pair's shared row is built (docs/SAFETY.md §2.1): `braking` (the default), the
+    /// barrier of Wang, Ames, Egerstedt that counts on each vehicle braking at
+    /// `pair_braking_mps2`, which keeps a pair's rows feasible within the actuation limits;
+    /// `exponential`, the obstacle rows' exponential CBF with `[control.cbf]` k0, k1, blind to
+    /// the limits (what the fleet flew before).
+    pub pair_barrier: PairBarrier,
+    /// α (m/s²): the acceleration each vehicle counts on the other to brake with, in any
+    /// direction (the pair's barrier uses A = 2α). Default 6, within the 6.01 m/s² the default
+    /// actuation polytope gives in its weakest direction; above that polytope support the
+    /// rows' feasibility is no longer guaranteed (their safety is).
+    pub pair_braking_mps2: f64,
+    /// λ (s⁻¹): near contact, below the clearance `2α/λ²`, the braking barrier lets a pair
+    /// close at `λ b` at most (an exponential approach) instead of at the full braking curve,
+    /// which the attitude's lag would overshoot. Default 6.
+    pub pair_approach_rate_per_s: f64,
+    /// γ (s⁻¹) of the braking pair row `ḣ ≥ −γ h`. Default 2 (λ1 of the default filter).
+    pub pair_rate_per_s: f64,
     /// The right-hand rule, the answer to symmetric deadlocks ([`crate::control::right_hand`]).
     pub right_hand: RightHandConfig,
     /// A vehicle that moved less than `stall_distance_m` over this time (s), away from its
@@ -52,9 +70,37 @@ impl Default for FleetConfig {
     fn default() -> Self {
         FleetConfig {
             responsibility: 0.5,
+            pair_barrier: PairBarrier::Braking,
+            pair_braking_mps2: 6.0,
+            pair_approach_rate_per_s: 6.0,
+            pair_rate_per_s: 2.0,
             right_hand: RightHandConfig::default(),
             stall_time_s: 2.0,
             stall_distance_m: 0.1,
+        }
+    }
+}
+
+/// `[fleet] pair_barrier`: the law of the shared pair rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PairBarrier {
+    /// `h = φ(b) + ḃ`, `ḣ ≥ −γ h`, φ the pair's braking curve (Wang, Ames, Egerstedt 2017).
+    Braking,
+    /// `b̈ + k1 ḃ + k0 b ≥ 0` with the filter's gains.
+    Exponential,
+}
+
+impl FleetConfig {
+    /// The pair row the filters build from this section.
+    pub fn pair_row(&self) -> PairRow {
+        match self.pair_barrier {
+            PairBarrier::Braking => PairRow::Braking {
+                accel_mps2: 2.0 * self.pair_braking_mps2,
+                approach_rate_per_s: self.pair_approach_rate_per_s,
+                rate_per_s: self.pair_rate_per_s,
+            },
+            PairBarrier::Exponential => PairRow::Exponential,
         }
     }
 }
@@ -292,7 +338,14 @@ impl Fleet {
             .collect();
         let n = vehicles.len();
         let mut fleet = Fleet {
-            traffic: Traffic::new(bodies.clone(), dt, history, first, cfg.responsibility),
+            traffic: Traffic::new(
+                bodies.clone(),
+                dt,
+                history,
+                first,
+                cfg.responsibility,
+                cfg.pair_row(),
+            ),
             vehicles,
             pairs: vec![
                 Pair {

@@ -19,7 +19,8 @@ pub mod summary;
 pub mod traffic;
 
 pub use fleet::{
-    fly_fleet, Fleet, FleetConfig, FleetFlight, FleetSummary, PairContact, VehicleFigures,
+    fly_fleet, Fleet, FleetConfig, FleetFlight, FleetSummary, PairBarrier, PairContact,
+    VehicleFigures,
 };
 pub use log::LogRow;
 pub use monitor::{BreachCause, BreachSteps, EnvelopeExit};

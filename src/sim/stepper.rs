@@ -576,6 +576,7 @@ impl Stepper {
             candidates.truncate(max);
         }
         let share = traffic.share();
+        let pair = traffic.pair_row();
         for &(distance, w, index, velocity) in candidates.iter() {
             let r = w.length();
             let n = if r > 1e-12 { w / r } else { Vec3::Z };
@@ -589,6 +590,7 @@ impl Stepper {
                 velocity,
                 acceleration: Vec3::ZERO,
                 share,
+                pair: Some(pair),
             });
         }
         if self.primitives.len() > max {

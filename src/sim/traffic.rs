@@ -17,6 +17,7 @@
 //! error stream and tells a controller which sensed obstacles are vehicles.
 
 use crate::math::{Quat, Vec3};
+use crate::safety::PairRow;
 use std::collections::VecDeque;
 
 /// One vehicle's body at one instant, as the others sense it.
@@ -49,6 +50,7 @@ pub struct Traffic {
     dt: f64,
     first_index: usize,
     share: f64,
+    pair: PairRow,
     starts: Vec<Vec3>,
     radii: Vec<f64>,
     /// Index of the newest frame.
@@ -61,8 +63,15 @@ impl Traffic {
     /// The fleet at time 0 with `bodies`, control period `dt` (s), keeping at least
     /// `history_s` (s) of frames; vehicles are numbered from `first_index` among the sensed
     /// obstacles, and each takes on `share` of a pair's barrier row (the fleet's
-    /// responsibility, [`crate::safety::SensedPrimitive::share`]).
-    pub fn new(bodies: Vec<Body>, dt: f64, history_s: f64, first_index: usize, share: f64) -> Self {
+    /// responsibility, [`crate::safety::SensedPrimitive::share`]) of a row built as `pair` says.
+    pub fn new(
+        bodies: Vec<Body>,
+        dt: f64,
+        history_s: f64,
+        first_index: usize,
+        share: f64,
+        pair: PairRow,
+    ) -> Self {
         let keep = 2 + (history_s.max(0.0) / dt).ceil() as usize;
         let starts = bodies.iter().map(|b| b.position).collect();
         let radii = bodies.iter().map(Body::radius).collect();
@@ -72,6 +81,7 @@ impl Traffic {
             dt,
             first_index,
             share,
+            pair,
             starts,
             radii,
             k: 0,
@@ -116,6 +126,11 @@ impl Traffic {
     /// The share of a pair's barrier row each vehicle takes on.
     pub fn share(&self) -> f64 {
         self.share
+    }
+
+    /// How the pair rows are built.
+    pub fn pair_row(&self) -> PairRow {
+        self.pair
     }
 
     /// Radius ρ_j (m) of vehicle `j`'s bounding sphere ([`Body::radius`]).
@@ -172,7 +187,7 @@ mod tests {
     #[test]
     fn past_states_are_interpolated_between_the_frames_kept() {
         // GIVEN frames at 0, 0.1, 0.2, 0.3 s with x = 0, 1, 2, 3 and 0.15 s of history
-        let mut t = Traffic::new(vec![body(0.0)], 0.1, 0.15, 5, 0.5);
+        let mut t = Traffic::new(vec![body(0.0)], 0.1, 0.15, 5, 0.5, PairRow::Exponential);
         for k in 1..4 {
             t.push(&[body(k as f64)]);
         }

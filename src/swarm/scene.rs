@@ -9,6 +9,10 @@
 //!
 //! [fleet]
 //! responsibility = 0.5          # each vehicle's share of a pair's barrier row
+//! pair_barrier = "braking"      # or "exponential" (docs/SAFETY.md §2.1)
+//! pair_braking_mps2 = 6.0       # α: each vehicle's braking the pair row counts on
+//! pair_approach_rate_per_s = 6.0  # λ: near contact the pair closes at λ b at most
+//! pair_rate_per_s = 2.0         # γ of the braking row ḣ ≥ −γ h
 //!
 //! [[vehicle]]
 //! name = "a"                    # default v0, v1, …
@@ -313,6 +317,19 @@ fn checked(f: FleetScene) -> Result<FleetScene, SceneError> {
             "fleet.responsibility",
             format!("must be in (0, 1], got {}", c.responsibility),
         ));
+    }
+    for (k, x) in [
+        ("fleet.pair_braking_mps2", c.pair_braking_mps2),
+        ("fleet.pair_approach_rate_per_s", c.pair_approach_rate_per_s),
+        ("fleet.pair_rate_per_s", c.pair_rate_per_s),
+    ] {
+        if !(x.is_finite() && x > 0.0 && x < 1e4) {
+            return Err(invalid(
+                &file,
+                k,
+                format!("must be a number in (0, 1e4), got {x}"),
+            ));
+        }
     }
     let rh = &c.right_hand;
     for (k, x) in [
