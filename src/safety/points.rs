@@ -27,5 +27,6 @@ pub fn point_rows(points: &[NearPoint], out: &mut Vec<SensedPrimitive>) {
         velocity: Vec3::ZERO,
         acceleration: Vec3::ZERO,
         share: 1.0,
+        pair: None,
     }));
 }
