@@ -65,7 +65,9 @@ fn raycast(c: &mut Criterion) {
             rng.random_range(0.3..7.7),
             rng.random_range(0.5..2.0),
         );
-        let r = quadnav::math::Mat3::from_rotation_z(rng.random_range(-3.14..3.14));
+        let r = quadnav::math::Mat3::from_rotation_z(
+            rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+        );
         rays.extend(pattern.dirs.iter().map(|d| (p, r * *d)));
     }
     let mut group = c.benchmark_group("raycast/office");
