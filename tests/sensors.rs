@@ -332,7 +332,7 @@ fn given_a_blind_corner_then_the_visibility_bound_slows_the_vehicle_and_says_so(
 }
 
 #[test]
-fn given_a_depth_flight_with_its_log_then_its_map_frames_lie_on_the_obstacles_and_replay() {
+fn given_a_depth_flight_with_its_log_then_its_map_frames_lie_on_the_obstacles() {
     // GIVEN the office flown by vrf+cbf with the depth camera (without its range noise, so
     // that each point is where its ray met a surface), the log kept
     let s = scene::load(
@@ -368,15 +368,6 @@ fn given_a_depth_flight_with_its_log_then_its_map_frames_lie_on_the_obstacles_an
         }
     }
     assert!(n > 1000, "{n} points");
-    // AND the recording carries them as the vehicle's point clouds
-    let bytes = quadnav::record::record_flight(&p, &f).unwrap();
-    let d = quadnav::record::describe(&bytes).unwrap();
-    let t = d
-        .topics
-        .iter()
-        .find(|t| t.topic == "/vrf_cbf/points")
-        .expect("a points topic");
-    assert_eq!(t.messages, frames.len() as u64);
     // AND without the log, or with the oracle, nothing is kept
     assert!(p
         .fly_with_options(
@@ -408,4 +399,23 @@ fn a_sensed_flight_is_the_same_in_every_run() {
         }
         assert_eq!(a.sensed, b.sensed, "{model}");
     }
+}
+
+#[cfg(feature = "record")]
+#[test]
+fn given_a_depth_flight_then_its_recording_carries_the_map_as_point_clouds() {
+    // GIVEN the office flown by vrf+cbf with the depth camera, the log kept
+    let p = prepare(scene::load("office", ["sensing.model=depth"]).unwrap()).unwrap();
+    let f = p.fly("vrf+cbf".parse::<ControllerSpec>().unwrap());
+    // WHEN it is recorded THEN each kept frame of the map is one point cloud of the vehicle
+    let bytes = quadnav::record::record_flight(&p, &f).unwrap();
+    let d = quadnav::record::describe(&bytes).unwrap();
+    let t = d
+        .topics
+        .iter()
+        .find(|t| t.topic == "/vrf_cbf/points")
+        .expect("a points topic");
+    assert_eq!(t.schema, "foxglove.PointCloud");
+    assert!(!f.sensed.is_empty());
+    assert_eq!(t.messages, f.sensed.len() as u64);
 }
