@@ -131,6 +131,111 @@ fn given_a_wall_then_a_lidar_sweep_puts_its_points_on_the_wall_within_the_noise(
 }
 
 #[test]
+fn given_a_ball_moving_and_a_ball_at_rest_then_the_map_tracks_one_and_settles_the_other() {
+    // GIVEN a ball coming towards a LiDAR at 1 m/s and a ball at rest beside it
+    let ball = |name: &str, c: Vec3, motion: Motion| {
+        Obstacle::new(
+            name,
+            vec![Primitive::Sphere {
+                center: c,
+                radius: 0.3,
+            }],
+            false,
+            motion,
+        )
+    };
+    let v = Vec3::new(-1.0, 0.0, 0.0);
+    let world = World::new(vec![
+        ball(
+            "mover",
+            Vec3::new(3.5, 1.0, 1.0),
+            Motion::Linear {
+                start_time: 0.0,
+                end_time: 10.0,
+                velocity: v,
+            },
+        ),
+        ball("still", Vec3::new(0.0, -2.0, 1.0), Motion::Static),
+    ]);
+    let mut sensing = quadnav::safety::SensingConfig {
+        model: SensorModel::Lidar,
+        ..Default::default()
+    };
+    sensing.map.obstacle_speed_mps = 1.5;
+    let (speed, error) = (1.5, sensing.map.track_speed_error_mps);
+    let mut sensor = PointSensor::new(&sensing.point_sensor(), &world, 1).unwrap();
+    let p = Vec3::new(0.0, 0.0, 1.0);
+    let mut obstacles = Vec::new();
+    let mut rows = Vec::new();
+    let sort = |t: f64, rows: &[quadnav::perception::NearPoint]| {
+        let mover = Vec3::new(3.5, 1.0, 1.0) + v * t;
+        let near = |n: &quadnav::perception::NearPoint, c: Vec3| (n.position - c).length() < 0.6;
+        let m: Vec<_> = rows.iter().filter(|n| near(n, mover)).copied().collect();
+        let s: Vec<_> = rows
+            .iter()
+            .filter(|n| near(n, Vec3::new(0.0, -2.0, 1.0)))
+            .copied()
+            .collect();
+        (m, s)
+    };
+    // WHEN the first sweep sees them THEN neither is at rest yet: both may close at the bound
+    sensor.update(&world, p, Quat::IDENTITY, 0.0);
+    sensor.obstacles(p, 0.0, 5.0, &mut obstacles);
+    sensor.rows(54, &mut rows);
+    let (m, s) = sort(0.0, &rows);
+    assert!(!m.is_empty() && !s.is_empty());
+    assert!(m.iter().chain(&s).all(|n| n.closing == speed), "{rows:?}");
+    // WHEN 1.5 s of sweeps have seen them
+    for k in 1..=15 {
+        let t = k as f64 * 0.1;
+        sensor.update(&world, p, Quat::IDENTITY, t);
+    }
+    let t = 1.5;
+    sensor.obstacles(p, t, 5.0, &mut obstacles);
+    sensor.rows(54, &mut rows);
+    let (m, s) = sort(t, &rows);
+    // THEN the ball at rest is settled (at rest, no closing speed) and the moving ball is
+    // tracked at its velocity, its points moving with it, closing at the track's error bound
+    assert!(!s.is_empty() && !m.is_empty(), "{rows:?}");
+    for n in &s {
+        assert_eq!((n.velocity, n.closing), (Vec3::ZERO, 0.0), "{n:?}");
+    }
+    for n in &m {
+        assert!((n.velocity - v).length() < 0.2, "{n:?}");
+        assert_eq!(n.closing, error);
+    }
+    assert!(sensor.map().tracks().iter().any(|k| k.confirmed()));
+}
+
+#[test]
+fn given_a_ball_coming_head_on_then_a_lidar_vehicle_that_tracks_it_stays_clear() {
+    // GIVEN the head-on ball (1 m/s, unknown to the planner) and a LiDAR-sensed vrf+cbf
+    let fly = |speed: &str| {
+        let s = scene::load(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ball_head_on.toml"),
+            &[
+                "sensing.model=lidar".to_string(),
+                "replan.enabled=true".to_string(),
+                format!("sensing.map.obstacle_speed_mps={speed}"),
+            ],
+        )
+        .unwrap();
+        prepare(s)
+            .unwrap()
+            .fly_summary("vrf+cbf".parse::<ControllerSpec>().unwrap())
+    };
+    // WHEN its points are taken as at rest THEN the ball hits the vehicle (seen anew each
+    // sweep, it is always where it was, never where it goes)
+    let at_rest = fly("0");
+    assert!(at_rest.contacts > 0, "{}", at_rest.min_eta_min_m);
+    // WHEN they are tracked (bound 1.5 m/s) THEN no contact and the goal is reached
+    let tracked = fly("1.5");
+    assert_eq!(tracked.contacts, 0, "{}", tracked.min_eta_min_m);
+    assert_eq!(tracked.ground_contacts, 0);
+    assert!(tracked.reached_goal);
+}
+
+#[test]
 fn given_a_point_seen_through_later_then_the_map_forgets_it() {
     // GIVEN a ball the LiDAR sees, which then moves away
     let ball = Obstacle::new(
@@ -280,6 +385,20 @@ fn bad_mesh_files_and_sensor_fields_get_errors_naming_the_field() {
     assert!(e.to_string().contains("oracle"), "{e}");
     let e = scene::parse(&base, "t.toml", ["sensing.depth.dropout=1.5"]).unwrap_err();
     assert_eq!(field_of(&e), "sensing.depth.dropout", "{e}");
+    for (set, field) in [
+        (
+            "sensing.map.obstacle_speed_mps=-1",
+            "sensing.map.obstacle_speed_mps",
+        ),
+        ("sensing.map.settle_s=-0.5", "sensing.map.settle_s"),
+        (
+            "sensing.map.track_speed_error_mps=100",
+            "sensing.map.track_speed_error_mps",
+        ),
+    ] {
+        let e = scene::parse(&base, "t.toml", [set]).unwrap_err();
+        assert_eq!(field_of(&e), field, "{e}");
+    }
     // A preset with an override: the override wins, the rest is the preset's.
     let s = scene::parse(
         &base,

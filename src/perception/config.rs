@@ -407,6 +407,24 @@ pub struct MapConfig {
     /// Speed (m/s) below which the visibility row is not applied (the motion's direction is
     /// not defined at rest). Default 0.1.
     pub visibility_min_speed_mps: f64,
+    /// Bound v̄ (m/s) on the speed of what the sensor sees move. The points not yet at rest
+    /// (`settle_s`) are clustered and tracked (`crate::perception::tracks`): once its track is
+    /// confirmed a point moves at the track's velocity (held to v̄) plus
+    /// `track_speed_error_mps` towards the vehicle; until then it may approach at v̄ — its
+    /// distance less v̄ times its age, its barrier row closing at v̄ (docs/SAFETY.md §2.2,
+    /// "Moving obstacles"). 0 turns tracking off and treats every point as at rest, which
+    /// moving obstacles break (a ball coming head-on at 1 m/s hits a LiDAR-sensed vehicle).
+    /// Default 0 for now: with a forward camera, tracks of surfaces seen anew are not yet
+    /// reliable (README "Sensors", "Moving obstacles"); 1.5 is a person walking briskly.
+    pub obstacle_speed_mps: f64,
+    /// Time (s) a voxel must have held a point, observed there from its first to its latest
+    /// sighting, before the point counts as at rest: a surface moving into space the map had
+    /// no point in is seen in new voxels, so it is not at rest. Default 0.5.
+    pub settle_s: f64,
+    /// Error bound (m/s) of a tracked cluster's velocity (docs/SAFETY.md §2.2): a point of a
+    /// confirmed track moves at the track's velocity plus this towards the vehicle. Default
+    /// 0.3.
+    pub track_speed_error_mps: f64,
 }
 
 impl Default for MapConfig {
@@ -418,6 +436,9 @@ impl Default for MapConfig {
             visibility_bound: true,
             visibility_cone_deg: 10.0,
             visibility_min_speed_mps: 0.1,
+            obstacle_speed_mps: 0.0,
+            settle_s: 0.5,
+            track_speed_error_mps: 0.3,
         }
     }
 }
@@ -490,6 +511,21 @@ pub fn check(
     mount_check("lidar", &l.mount, &mut range);
     range("map.voxel_m", m.voxel_m, 0.005, 10.0, false);
     range("map.memory_s", m.memory_s, 0.0, 1e4, true);
+    range(
+        "map.obstacle_speed_mps",
+        m.obstacle_speed_mps,
+        0.0,
+        50.0,
+        false,
+    );
+    range("map.settle_s", m.settle_s, 0.0, 1e4, false);
+    range(
+        "map.track_speed_error_mps",
+        m.track_speed_error_mps,
+        0.0,
+        50.0,
+        false,
+    );
     range(
         "map.row_separation_deg",
         m.row_separation_deg,

@@ -12,6 +12,7 @@
 
 use super::config::MapConfig;
 use super::scan::{RayPattern, Return, Scan};
+use super::tracks::Tracker;
 use crate::math::Vec3;
 use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
@@ -29,6 +30,20 @@ pub struct MapPoint {
     pub position: Vec3,
     /// Time it was last seen (s).
     pub seen: f64,
+    /// Time its voxel first held it (s), kept while later sightings land in the same voxel.
+    pub first: f64,
+    /// The track of its cluster ([`super::tracks`]), for a point not at rest.
+    pub track: Option<u32>,
+    /// Whether, when last seen, it lay beside a point at rest (within one voxel): a surface
+    /// at rest sampled anew, at rest too.
+    pub rest: bool,
+}
+
+impl MapPoint {
+    /// Whether the point is at rest: its voxel has held it, observed, for `settle` (s).
+    pub fn settled(&self, settle: f64) -> bool {
+        self.seen - self.first >= settle
+    }
 }
 
 /// One point of the map as seen from a query point.
@@ -42,6 +57,16 @@ pub struct NearPoint {
     pub gradient: Vec3,
     /// Age of the observation (s).
     pub age: f64,
+    /// The velocity (m/s, world) of the point's confirmed track (`position` is then where the
+    /// track puts it now), 0 at rest or without a confirmed track.
+    pub velocity: Vec3,
+    /// Speed (m/s) at which the point may approach the query point beyond `velocity`: the
+    /// track's error bound `track_speed_error_mps` with a confirmed track, the bound
+    /// `obstacle_speed_mps` for a point not at rest without one, 0 at rest. `distance` is
+    /// already less this speed times the time since the latest scan was taken; the safety
+    /// filter's row takes the point as moving
+    /// at `velocity + closing · gradient`.
+    pub closing: f64,
 }
 
 /// The local map of one vehicle.
@@ -49,6 +74,15 @@ pub struct NearPoint {
 pub struct LocalMap {
     voxel: f64,
     memory: f64,
+    /// Speed bound v̄ (m/s) of the points not yet at rest.
+    speed: f64,
+    /// Time (s) a voxel must hold a point before it counts as at rest.
+    settle: f64,
+    /// Error bound (m/s) of a confirmed track's velocity.
+    track_error: f64,
+    tracker: Tracker,
+    /// Time (s) of the latest scan put in.
+    last_scan: f64,
     cells: HashMap<[i32; 3], MapPoint, Fixed>,
     /// Scratch: keys to remove.
     doomed: Vec<[i32; 3]>,
@@ -93,6 +127,9 @@ impl LocalMap {
         LocalMap {
             voxel: cfg.voxel_m,
             memory: cfg.memory_s,
+            speed: cfg.obstacle_speed_mps,
+            settle: cfg.settle_s,
+            track_error: cfg.track_speed_error_mps,
             ..LocalMap::default()
         }
     }
@@ -125,6 +162,7 @@ impl LocalMap {
         let inv = scan.attitude.transpose();
         let slack = self.voxel * 3f64.sqrt();
         self.doomed.clear();
+        self.last_scan = scan.t;
         for (k, p) in &self.cells {
             if now - p.seen > self.memory {
                 self.doomed.push(*k);
@@ -156,14 +194,24 @@ impl LocalMap {
             if let Return::Obstacle(range) = *r {
                 let p = scan.origin + scan.direction(pattern, ray) * range;
                 let key = self.key(p);
-                self.cells.insert(
-                    key,
-                    MapPoint {
+                let t = scan.t;
+                self.cells
+                    .entry(key)
+                    .and_modify(|m| {
+                        m.position = p;
+                        m.seen = t;
+                    })
+                    .or_insert(MapPoint {
                         position: p,
-                        seen: scan.t,
-                    },
-                );
+                        seen: t,
+                        first: t,
+                        track: None,
+                        rest: false,
+                    });
             }
+        }
+        if self.speed > 0.0 {
+            self.track(scan.t);
         }
         if self.cells.len() > MAX_CELLS {
             let mut ages: Vec<(f64, [i32; 3])> =
@@ -174,6 +222,62 @@ impl LocalMap {
                 self.cells.remove(k);
             }
         }
+    }
+
+    /// Clusters the points of the scan at `t` (s) that are not at rest and matches the
+    /// clusters to the tracks ([`super::tracks`]).
+    fn track(&mut self, t: f64) {
+        let settle = self.settle;
+        let mut keys: Vec<[i32; 3]> = self
+            .cells
+            .iter()
+            .filter(|(_, m)| m.seen == t && !m.settled(settle))
+            .map(|(k, _)| *k)
+            .collect();
+        keys.sort_unstable();
+        // A point beside one at rest is a surface at rest sampled anew (the rays fall on it a
+        // little apart from scan to scan): at rest too. A surface that moves leaves behind
+        // only voxels it held for less than the settling time.
+        let beside_rest = |cells: &HashMap<[i32; 3], MapPoint, Fixed>, k: &[i32; 3]| {
+            (-1..=1).any(|dx| {
+                (-1..=1).any(|dy| {
+                    (-1..=1).any(|dz| {
+                        cells
+                            .get(&[k[0] + dx, k[1] + dy, k[2] + dz])
+                            .is_some_and(|m| m.settled(settle))
+                    })
+                })
+            })
+        };
+        let mut moving = Vec::with_capacity(keys.len());
+        for k in keys {
+            let rest = beside_rest(&self.cells, &k);
+            if let Some(m) = self.cells.get_mut(&k) {
+                m.rest = rest;
+            }
+            if !rest {
+                moving.push(k);
+            }
+        }
+        let keys = moving;
+        let (labels, count) = super::tracks::cluster(&keys);
+        let mut sums = vec![(Vec3::ZERO, 0.0f64); count];
+        for (k, &l) in keys.iter().zip(&labels) {
+            sums[l].0 += self.cells[k].position;
+            sums[l].1 += 1.0;
+        }
+        let centroids: Vec<Vec3> = sums.iter().map(|(s, n)| *s / *n).collect();
+        let ids = self.tracker.update(&centroids, t, self.speed, self.voxel);
+        for (k, &l) in keys.iter().zip(&labels) {
+            if let Some(m) = self.cells.get_mut(k) {
+                m.track = Some(ids[l]);
+            }
+        }
+    }
+
+    /// The tracks of the moving points.
+    pub fn tracks(&self) -> &[super::tracks::Track] {
+        self.tracker.tracks()
     }
 
     /// Prepares the queries from `p` (m) at `now` (s) within `range` (m): the nearest point
@@ -202,32 +306,97 @@ impl LocalMap {
             self.subset_dirty = false;
         }
         let r2 = range * range;
-        let mut best = [(f64::INFINITY, Vec3::ZERO, 0.0f64); BINS];
-        for m in &self.subset {
-            let w = m.position - p;
-            let d2 = w.length_squared();
-            if d2 > r2 {
-                continue;
-            }
-            let b = bin(w);
-            if d2 < best[b].0 {
-                best[b] = (d2, m.position, m.seen);
-            }
-        }
         self.near.clear();
-        for (d2, q, seen) in best {
-            if d2.is_finite() {
-                let d = d2.sqrt();
-                self.near.push(NearPoint {
-                    position: q,
-                    distance: d,
-                    gradient: if d > 1e-12 { (p - q) / d } else { Vec3::Z },
-                    age: (now - seen).max(0.0),
-                });
+        if self.speed > 0.0 {
+            self.prepare_moving(p, now, r2);
+        } else {
+            let mut best = [(f64::INFINITY, Vec3::ZERO, 0.0f64); BINS];
+            for m in &self.subset {
+                let w = m.position - p;
+                let d2 = w.length_squared();
+                if d2 > r2 {
+                    continue;
+                }
+                let b = bin(w);
+                if d2 < best[b].0 {
+                    best[b] = (d2, m.position, m.seen);
+                }
+            }
+            for (d2, q, seen) in best {
+                if d2.is_finite() {
+                    let d = d2.sqrt();
+                    self.near.push(NearPoint {
+                        position: q,
+                        distance: d,
+                        gradient: if d > 1e-12 { (p - q) / d } else { Vec3::Z },
+                        age: (now - seen).max(0.0),
+                        velocity: Vec3::ZERO,
+                        closing: 0.0,
+                    });
+                }
             }
         }
         self.near
             .sort_unstable_by(|a, b| a.distance.total_cmp(&b.distance));
+    }
+
+    /// [`LocalMap::prepare`] with moving points: a point not yet at rest
+    /// ([`MapPoint::settled`]) with a confirmed track is where the track's velocity has taken
+    /// it since it was seen, nearer by the velocity's error bound times its age; without one it
+    /// may have come nearer by v̄ times its age. Each bin keeps the point nearest by that
+    /// reduced distance, with the velocity it is taken to move at ([`NearPoint::velocity`]).
+    /// The bound's time is that since the latest scan (its latency and the time to the next):
+    /// what the sensor looks at, it sees come nearer at the next scan; what it does not look
+    /// at (out of the field of view, hidden behind a nearer surface) is not bounded (SAFETY.md
+    /// §2.2).
+    fn prepare_moving(&mut self, p: Vec3, now: f64, r2: f64) {
+        let unseen = (now - self.last_scan).max(0.0);
+        let mut best = [(
+            f64::INFINITY,
+            Vec3::ZERO,
+            Vec3::ZERO,
+            0.0f64,
+            Vec3::ZERO,
+            0.0f64,
+        ); BINS];
+        for m in &self.subset {
+            let w0 = m.position - p;
+            if w0.length_squared() > r2 {
+                continue;
+            }
+            let age = (now - m.seen).max(0.0);
+            let (q, moving, closing) = if m.rest || m.settled(self.settle) {
+                (m.position, Vec3::ZERO, 0.0)
+            } else {
+                match m.track.and_then(|id| self.tracker.get(id)) {
+                    Some(k) if k.confirmed() => {
+                        (m.position + k.velocity * age, k.velocity, self.track_error)
+                    }
+                    _ => (m.position, Vec3::ZERO, self.speed),
+                }
+            };
+            let w = q - p;
+            let d = w.length();
+            let reduced = d - closing * unseen;
+            let b = bin(w);
+            if reduced < best[b].0 {
+                best[b] = (reduced, q, moving, age, w, closing);
+            }
+        }
+        for (reduced, q, moving, age, w, closing) in best {
+            if reduced.is_finite() {
+                let d = w.length();
+                let gradient = if d > 1e-12 { -w / d } else { Vec3::Z };
+                self.near.push(NearPoint {
+                    position: q,
+                    distance: reduced,
+                    gradient,
+                    age,
+                    velocity: moving,
+                    closing,
+                });
+            }
+        }
     }
 
     /// The nearest point in each direction seen from the point of the last

@@ -11,9 +11,13 @@
 //! - [`frames`]: the map over time as a flight's views, GIF and replay draw it;
 //! - [`sensor`]: [`PointSensor`], one vehicle's sensor and map as the closed loop steps it.
 //!
+//! - [`tracks`]: the points not at rest, clustered and tracked with a velocity estimate
+//!   (`[sensing.map] obstacle_speed_mps` > 0).
+//!
 //! What a point sensor gives the controllers comes from the points alone: no obstacle identity,
-//! no Hessian (rows use the tangent plane through each point), no velocity (points are taken
-//! as static; a moving obstacle is seen anew every scan, docs/SAFETY.md). The oracle
+//! no Hessian (rows use the tangent plane through each point), and no velocity by default
+//! (points are taken as static; a moving obstacle is seen anew every scan), or with a speed
+//! bound the velocity of the point's track, docs/SAFETY.md §2.2. The oracle
 //! (`model = "oracle"`, the default) does not pass through here: its data come from
 //! `crate::safety::sensing` exactly as before.
 
@@ -22,6 +26,7 @@ pub mod frames;
 pub mod map;
 pub mod scan;
 pub mod sensor;
+pub mod tracks;
 
 pub use config::{DepthConfig, LidarConfig, MapConfig, Mount, SensorModel};
 pub use frames::SensedFrame;

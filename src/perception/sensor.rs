@@ -144,7 +144,9 @@ impl PointSensor {
 
     /// Fills `out` with the obstacles the repulsive forces see from `p` (m) at `t` (s): the
     /// nearest map point in each direction (at least 60° apart) within `range` (m), each as a
-    /// [`SensedObstacle`] with index [`MAP_POINT`], at rest.
+    /// [`SensedObstacle`] with index [`MAP_POINT`] where the map puts it, with the velocity of
+    /// its track; the bound on the motion of points not yet at rest without a track is the
+    /// safety filter's, not the repulsion's.
     pub fn obstacles(&mut self, p: Vec3, t: f64, range: f64, out: &mut Vec<SensedObstacle>) {
         self.map.prepare(p, t, range);
         self.map
@@ -152,9 +154,14 @@ impl PointSensor {
         out.clear();
         out.extend(self.near.iter().map(|n| SensedObstacle {
             index: MAP_POINT,
-            distance: n.distance,
+            // The distance to where the point is, not less the bound of its motion.
+            distance: if n.closing == 0.0 {
+                n.distance
+            } else {
+                (n.position - p).length()
+            },
             gradient: n.gradient,
-            velocity: Vec3::ZERO,
+            velocity: n.velocity,
             displacement: Vec3::ZERO,
         }));
     }
@@ -194,6 +201,8 @@ impl PointSensor {
             distance: d,
             gradient: -u,
             age: (t - scan.t).max(0.0),
+            velocity: Vec3::ZERO,
+            closing: 0.0,
         })
     }
 

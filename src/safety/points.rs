@@ -9,7 +9,10 @@
 //! an isolated point but not for a wall sampled by points (whose envelope is flat). Since the
 //! distance to p is at least the distance to that plane, the row is never weaker than the
 //! plane's. The frontier of the observed free space (the visibility bound) is one more such
-//! row. docs/SAFETY.md states what this guarantees.
+//! row. A point not yet at rest (`[sensing.map] settle_s`) is a plane that may approach at
+//! `[sensing.map] obstacle_speed_mps` v̄: its distance is already less v̄ times its age, and
+//! its row's velocity is v̄ along n, so `ḃ = nᵀṙ − v̄` (docs/SAFETY.md §2.2, "Moving
+//! obstacles"). docs/SAFETY.md states what this guarantees.
 
 use super::sensing::SensedPrimitive;
 use crate::math::{Mat3, Vec3};
@@ -24,7 +27,7 @@ pub fn point_rows(points: &[NearPoint], out: &mut Vec<SensedPrimitive>) {
         distance: n.distance,
         gradient: n.gradient,
         hessian: Mat3::ZERO,
-        velocity: Vec3::ZERO,
+        velocity: n.velocity + n.gradient * n.closing,
         acceleration: Vec3::ZERO,
         share: 1.0,
         pair: None,
