@@ -6,6 +6,11 @@
 //!
 //! `cargo run --release --example raycast_bench -- [OUT_DIR]` also writes `OUT_DIR/office.obj`
 //! and `OUT_DIR/rays.f32` (origin and direction per ray, little-endian f32) for Open3D.
+//!
+//! `raycast_bench --once prim|mesh POSES` casts the rays of the first `POSES` poses once on one
+//! thread and prints the hit count and the sum of the ranges (m): the run to count instructions
+//! per ray with `valgrind --tool=callgrind` (the difference of two pose counts divided by the
+//! difference of their rays removes the setup).
 
 use quadnav::math::Vec3;
 use quadnav::perception::{DepthConfig, RayPattern};
@@ -15,11 +20,11 @@ use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use std::sync::Arc;
 
-fn rays() -> Vec<(Vec3, Vec3)> {
+fn rays(poses: usize) -> Vec<(Vec3, Vec3)> {
     let pattern = RayPattern::depth(&DepthConfig::default());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let mut out = Vec::with_capacity(2000 * pattern.dirs.len());
-    for _ in 0..2000 {
+    let mut out = Vec::with_capacity(poses * pattern.dirs.len());
+    for _ in 0..poses {
         let p = Vec3::new(
             rng.random_range(0.3..9.7),
             rng.random_range(0.3..7.7),
@@ -58,7 +63,9 @@ fn rate(world: &World, scene: &RayScene, rays: &[(Vec3, Vec3)], threads: usize) 
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args().nth(1);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let once = args.first().is_some_and(|a| a == "--once");
+    let out = if once { None } else { args.first().cloned() };
     let office = quadnav::scene::load("office", [])?;
     let world = office.world.clone();
     // The office triangulated into one mesh.
@@ -87,7 +94,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         true,
         Motion::Static,
     )]);
-    let rays = rays();
+    if once {
+        let kind = args.get(1).map_or("mesh", String::as_str);
+        let poses: usize = args.get(2).map_or(Ok(100), |p| p.parse())?;
+        let rays = rays(poses);
+        let (w, scene) = if kind == "prim" {
+            (&world, RayScene::new(&world).without_ground())
+        } else {
+            (&mesh_world, RayScene::new(&mesh_world).without_ground())
+        };
+        let (mut hits, mut sum) = (0usize, 0.0f64);
+        for (o, d) in &rays {
+            if let Some(h) = scene.cast(w, *o, *d, 1e3, 0.0) {
+                hits += 1;
+                sum += h.t;
+            }
+        }
+        println!(
+            "{kind}: {} rays, {hits} hits, range sum {sum:.17e} m",
+            rays.len()
+        );
+        return Ok(());
+    }
+    let rays = rays(2000);
     if let Some(dir) = out {
         let dir = std::path::Path::new(&dir);
         std::fs::create_dir_all(dir)?;
