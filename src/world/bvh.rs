@@ -6,8 +6,14 @@
 //! [`LEAF_MAX`] items. Node boxes are stored in `f32` (32-byte nodes, two per cache line),
 //! rounded outwards and padded, so every box still contains its items exactly as given in
 //! `f64`; the exact tests run on the items in `f64`.
+//!
+//! Ray casts run on a 4-wide copy of the tree (each binary node and up to two levels below it
+//! collapsed into one node of four child boxes, stored axis by axis so the four slab tests are
+//! one vector operation per plane): the same padded `f32` boxes, so the same items are admitted
+//! and the nearest hit is the binary tree's to the bit.
 
 use crate::math::Vec3;
+use wide::f32x4;
 
 /// Most items in a leaf.
 pub const LEAF_MAX: usize = 4;
@@ -26,10 +32,28 @@ struct Node {
     count: u32,
 }
 
+/// One node of the 4-wide tree: the boxes of its four children, `bounds[0]` the low and
+/// `bounds[1]` the high corners, axis by axis then child by child (m, `f32`, padded as the
+/// binary tree's); `child[i]` is a node index, or [`LEAF`] with an index into `Bvh::leaves`.
+/// Unused slots have an empty box (low `+∞`, high `−∞`) that every ray misses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+struct Node4 {
+    bounds: [[[f32; 4]; 3]; 2],
+    child: [u32; 4],
+}
+
+/// The flag of a leaf in [`Node4::child`].
+const LEAF: u32 = 1 << 31;
+
 /// The hierarchy over `n` items, each known by its index `0..n`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
     nodes: Vec<Node>,
+    /// The 4-wide tree of the ray casts, root first.
+    wide: Vec<Node4>,
+    /// The leaves of the 4-wide tree: `(first, count)` in `order`.
+    leaves: Vec<[u32; 2]>,
     /// Item indices in leaf order.
     order: Vec<u32>,
 }
@@ -121,7 +145,64 @@ impl Bvh {
                 }
             }
         }
-        Bvh { nodes, order }
+        let (wide, leaves) = Self::widen(&nodes);
+        Bvh {
+            nodes,
+            wide,
+            leaves,
+            order,
+        }
+    }
+
+    /// The 4-wide tree of a binary one: each node takes its children, then, while it has fewer
+    /// than four, replaces the inner child of largest surface by that child's two children.
+    fn widen(nodes: &[Node]) -> (Vec<Node4>, Vec<[u32; 2]>) {
+        let empty = Node4 {
+            bounds: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
+            child: [0; 4],
+        };
+        let area = |n: &Node| {
+            let e = [0, 1, 2].map(|k| f64::from(n.hi[k]) - f64::from(n.lo[k]));
+            e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+        };
+        let mut wide = vec![empty];
+        let mut leaves = Vec::new();
+        // (binary node, its 4-wide node): the binary node's subtree still to lay out.
+        let mut todo = vec![(0usize, 0usize)];
+        while let Some((b, w)) = todo.pop() {
+            let mut kids: Vec<usize> = if nodes[b].count > 0 {
+                vec![b]
+            } else {
+                vec![nodes[b].first as usize, nodes[b].first as usize + 1]
+            };
+            while kids.len() < 4 {
+                let Some(k) = (0..kids.len())
+                    .filter(|&k| nodes[kids[k]].count == 0)
+                    .max_by(|&x, &y| area(&nodes[kids[x]]).total_cmp(&area(&nodes[kids[y]])))
+                else {
+                    break;
+                };
+                let first = nodes[kids[k]].first as usize;
+                kids[k] = first;
+                kids.insert(k + 1, first + 1);
+            }
+            for (slot, &k) in kids.iter().enumerate() {
+                let n = &nodes[k];
+                for axis in 0..3 {
+                    wide[w].bounds[0][axis][slot] = n.lo[axis];
+                    wide[w].bounds[1][axis][slot] = n.hi[axis];
+                }
+                wide[w].child[slot] = if n.count > 0 {
+                    leaves.push([n.first, n.count]);
+                    LEAF | (leaves.len() - 1) as u32
+                } else {
+                    wide.push(empty);
+                    todo.push((k, wide.len() - 1));
+                    (wide.len() - 1) as u32
+                };
+            }
+        }
+        (wide, leaves)
     }
 
     /// Partitions `items` by the cheapest SAH plane over the binned centroids; returns the size
@@ -239,8 +320,110 @@ impl Bvh {
     /// `dir`): `hit(item, t_best)` returns the item's hit `t` (below `t_best`) or `None`; the
     /// traversal visits nearer boxes first and skips boxes beyond the best hit so far.
     /// Returns the hit `t` and its item.
+    ///
+    /// Four child boxes are tested at once in `f32` against the padded boxes (the slab planes
+    /// chosen by the signs of `dir`, a zero component's inverse taken as `±f32::MAX` so that
+    /// no NaN arises); a box entered up to a relative 1e-6 plus 1e-6 m past the best hit is
+    /// still visited, so no item the exact test would accept is skipped.
     #[inline]
     pub fn cast<F: FnMut(u32, f64) -> Option<f64>>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f64,
+        mut hit: F,
+    ) -> Option<(f64, u32)> {
+        if self.wide.is_empty() {
+            return None;
+        }
+        let o = [origin.x, origin.y, origin.z].map(|x| f32x4::splat(x as f32));
+        let inv = [dir.x, dir.y, dir.z].map(|d| {
+            let i = 1.0 / d as f32;
+            if i.is_finite() {
+                i
+            } else {
+                f32::MAX.copysign(i)
+            }
+        });
+        // Plane of entry per axis: the low one (0) for a positive direction.
+        let near = inv.map(|i| usize::from(i < 0.0));
+        let inv = inv.map(f32x4::splat);
+        let mut best = t_max;
+        let mut found = None;
+        let slack = |best: f64| best * 1.000_001 + 1e-6;
+        // Entries (node or LEAF | leaf, entry t), the nearest on top.
+        let mut stack = [(0u32, 0.0f32); 64];
+        let mut spill: Vec<(u32, f32)> = Vec::new();
+        let mut sp = 1usize;
+        loop {
+            let (code, entry) = if sp > 0 {
+                sp -= 1;
+                stack[sp]
+            } else if let Some(e) = spill.pop() {
+                e
+            } else {
+                break;
+            };
+            if f64::from(entry) > slack(best) {
+                continue;
+            }
+            if code & LEAF != 0 {
+                let [a, n] = self.leaves[(code & !LEAF) as usize];
+                for &item in &self.order[a as usize..(a + n) as usize] {
+                    if let Some(t) = hit(item, best) {
+                        if t < best {
+                            best = t;
+                            found = Some((t, item));
+                        }
+                    }
+                }
+                continue;
+            }
+            let node = &self.wide[code as usize];
+            let (mut t0, mut t1) = (f32x4::ZERO, f32x4::splat(best as f32 * 1.000_001 + 1e-6));
+            for k in 0..3 {
+                let lo = f32x4::from(node.bounds[near[k]][k]);
+                let hi = f32x4::from(node.bounds[1 - near[k]][k]);
+                // No NaN: the inverses are finite and nonzero, the bounds finite or ±∞.
+                t0 = t0.fast_max((lo - o[k]) * inv[k]);
+                t1 = t1.fast_min((hi - o[k]) * inv[k]);
+            }
+            let entered = t0.simd_le(t1).to_bitmask();
+            let t0 = t0.to_array();
+            // The children entered, farthest first.
+            let mut kids = [(0u32, 0.0f32); 4];
+            let mut m = 0;
+            for i in 0..4 {
+                if entered & (1 << i) != 0 {
+                    let mut j = m;
+                    while j > 0 && kids[j - 1].1 < t0[i] {
+                        kids[j] = kids[j - 1];
+                        j -= 1;
+                    }
+                    kids[j] = (node.child[i], t0[i]);
+                    m += 1;
+                }
+            }
+            for &kid in &kids[..m] {
+                if sp < stack.len() {
+                    stack[sp] = kid;
+                    sp += 1;
+                } else {
+                    // Deeper than the inline stack: the excess goes below it, on the heap, in
+                    // order (popped after the inline stack empties, so the order is kept).
+                    spill.push(stack[0]);
+                    stack.copy_within(1.., 0);
+                    stack[sp - 1] = kid;
+                }
+            }
+        }
+        found
+    }
+
+    /// [`Bvh::cast`] on the binary tree, as it was before the 4-wide tree: the reference the
+    /// tests compare the 4-wide traversal with.
+    #[cfg(test)]
+    pub(crate) fn cast_binary<F: FnMut(u32, f64) -> Option<f64>>(
         &self,
         origin: Vec3,
         dir: Vec3,
@@ -478,6 +661,64 @@ mod tests {
                 .filter_map(|(i, (a, b))| slab(*a, *b, o, d, 30.0).map(|t| (t, i as u32)))
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             assert_eq!(got.map(|g| g.0), want.map(|w| w.0), "ray {o} {d}");
+        }
+    }
+
+    #[test]
+    fn given_random_boxes_then_the_wide_cast_gives_the_binary_casts_hit_to_the_bit() {
+        // GIVEN hierarchies of 1 to 3 000 random boxes, and of boxes nested along a line (a
+        // deep tree, past the inline stack)
+        let mut sets: Vec<Vec<(Vec3, Vec3)>> = [1, 2, 3, 5, 17, 300, 3000]
+            .iter()
+            .map(|&n| random_boxes(n, n as u64))
+            .collect();
+        sets.push(
+            (0..2000)
+                .map(|i| {
+                    let x = 1.5f64.powi(i % 60);
+                    (Vec3::new(x, -0.1, -0.1), Vec3::new(x * 1.01, 0.1, 0.1))
+                })
+                .collect(),
+        );
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        for boxes in &sets {
+            let bvh = Bvh::build(boxes);
+            for r in 0..4000 {
+                // WHEN a random ray is cast (some along an axis, some from a box's corner)
+                let mut o = Vec3::new(
+                    rng.random_range(-12.0..12.0),
+                    rng.random_range(-12.0..12.0),
+                    rng.random_range(-1.0..6.0),
+                );
+                if r % 7 == 0 {
+                    o = boxes[r % boxes.len()].0;
+                }
+                let mut d = Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                match r % 5 {
+                    0 => d = Vec3::new(d.x, 0.0, 0.0),
+                    1 => d = Vec3::new(0.0, d.y, -0.0),
+                    _ => {}
+                }
+                let d = d.normalize_or(Vec3::X);
+                let t_max = if r % 3 == 0 { f64::INFINITY } else { 30.0 };
+                let exact = |i: u32, best: f64| {
+                    let (a, b) = boxes[i as usize];
+                    slab(a, b, o, d, best).filter(|&t| t < best)
+                };
+                let got = bvh.cast(o, d, t_max, exact);
+                let want = bvh.cast_binary(o, d, t_max, exact);
+                // THEN the hit is the same to the bit, on an item that is hit there (another
+                // than the binary tree's only on a tie, as from inside overlapping boxes)
+                let bits = |h: Option<(f64, u32)>| h.map(|h| h.0.to_bits());
+                assert_eq!(bits(got), bits(want), "ray {o} {d}");
+                if let Some((t, i)) = got {
+                    assert_eq!(exact(i, f64::INFINITY), Some(t));
+                }
+            }
         }
     }
 

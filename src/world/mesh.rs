@@ -580,6 +580,17 @@ impl TriMesh {
             .map(|(t, _)| t)
     }
 
+    /// [`TriMesh::ray_cast`] through the binary tree ([`Bvh::cast_binary`]): the reference of
+    /// the tests.
+    #[cfg(test)]
+    pub(crate) fn ray_cast_binary(&self, origin: Vec3, dir: Vec3, t_max: f64) -> Option<f64> {
+        self.bvh
+            .cast_binary(origin, dir, t_max, |i, best| {
+                ray_edges(origin, dir, &self.ray[i as usize], best)
+            })
+            .map(|(t, _)| t)
+    }
+
     /// Distance (m) from a box (half extents `half`, centre `pos`, attitude `rot`, in the
     /// mesh's frame at rest) to the mesh; `centre` is the mesh's signed distance at `pos`.
     ///

@@ -286,6 +286,152 @@ impl RayScene {
     }
 }
 
+/// The ray casts as they were before the 4-wide hierarchy and the faster primitive tests,
+/// kept as the reference that every hit must equal to the bit.
+#[cfg(test)]
+pub(crate) mod reference {
+    use super::*;
+
+    fn slab(o: f64, d: f64, h: f64, t0: &mut f64, t1: &mut f64) -> bool {
+        if d == 0.0 {
+            return o.abs() <= h;
+        }
+        let inv = 1.0 / d;
+        let (a, b) = ((-h - o) * inv, (h - o) * inv);
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        *t0 = t0.max(a);
+        *t1 = t1.min(b);
+        *t0 <= *t1
+    }
+
+    /// The old `Primitive::ray_cast_fast`.
+    pub(crate) fn primitive(
+        p: &Primitive,
+        o: Vec3,
+        d: Vec3,
+        offset: Vec3,
+        t_max: f64,
+        (c, s): (f64, f64),
+    ) -> Option<f64> {
+        match *p {
+            Primitive::Cuboid { center, half, .. } => {
+                let w = o - center - offset;
+                let q = Vec3::new(c * w.x + s * w.y, -s * w.x + c * w.y, w.z);
+                let e = Vec3::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z);
+                let (mut t0, mut t1) = (0.0, t_max);
+                (slab(q.x, e.x, half.x, &mut t0, &mut t1)
+                    && slab(q.y, e.y, half.y, &mut t0, &mut t1)
+                    && slab(q.z, e.z, half.z, &mut t0, &mut t1)
+                    && t0 < t_max)
+                    .then_some(t0)
+            }
+            Primitive::Sphere { center, radius } => {
+                let w = o - center - offset;
+                let b = w.dot(d);
+                let cc = w.length_squared() - radius * radius;
+                if cc <= 0.0 {
+                    return Some(0.0);
+                }
+                if b >= 0.0 {
+                    return None;
+                }
+                let disc = b * b - cc;
+                if disc < 0.0 {
+                    return None;
+                }
+                let t = cc / (-b + disc.sqrt());
+                (t < t_max).then_some(t)
+            }
+            Primitive::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                let w = o - center - offset;
+                let (mut t0, mut t1) = (0.0, t_max);
+                if !slab(w.z, d.z, half_height, &mut t0, &mut t1) {
+                    return None;
+                }
+                let a = d.x * d.x + d.y * d.y;
+                let b = w.x * d.x + w.y * d.y;
+                let cc = w.x * w.x + w.y * w.y - radius * radius;
+                if a == 0.0 {
+                    return (cc <= 0.0 && t0 < t_max).then_some(t0);
+                }
+                let disc = b * b - a * cc;
+                if disc < 0.0 {
+                    return None;
+                }
+                let r = disc.sqrt();
+                let (e0, e1) = if b <= 0.0 {
+                    let q = -b + r;
+                    (cc / q, q / a)
+                } else {
+                    let q = -b - r;
+                    (q / a, cc / q)
+                };
+                let (e0, e1) = if e0 <= e1 { (e0, e1) } else { (e1, e0) };
+                let (t0, t1) = (t0.max(e0), t1.min(e1));
+                (t0 <= t1 && t0 < t_max).then_some(t0)
+            }
+            Primitive::Mesh(ref m) => m.shape.ray_cast_binary(o - offset, d, t_max),
+        }
+    }
+
+    /// The old [`RayScene::cast`]: the binary hierarchy and the old primitive tests.
+    pub(crate) fn cast(
+        scene: &RayScene,
+        world: &World,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f64,
+        time: f64,
+    ) -> Option<RayHit> {
+        let mut best = t_max;
+        let mut hit = None;
+        if scene.ground && dir.z < 0.0 && origin.z >= 0.0 {
+            let t = -origin.z / dir.z;
+            if t < best {
+                best = t;
+                hit = Some(RayHit { t, obstacle: None });
+            }
+        }
+        if let Some((t, k)) = scene.bvh.cast_binary(origin, dir, best, |k, best| {
+            let p = &scene.parts[k as usize];
+            primitive(&p.prim, origin, dir, Vec3::ZERO, best, p.cos_sin)
+        }) {
+            best = t;
+            hit = Some(RayHit {
+                t,
+                obstacle: Some(scene.parts[k as usize].obstacle as usize),
+            });
+        }
+        for &i in &scene.moving {
+            let ob = &world.obstacles[i];
+            let offset = ob.motion.displacement(time);
+            let w = origin - ob.bound_center - offset;
+            let b = w.dot(dir);
+            let r = ob.bound_radius;
+            let cc = w.length_squared() - r * r;
+            if cc > 0.0 && (b >= 0.0 || b * b < cc) {
+                continue;
+            }
+            for (j, part) in ob.parts.iter().enumerate() {
+                if let Some(t) = primitive(part, origin, dir, offset, best, ob.cache[j].cos_sin) {
+                    if t < best {
+                        best = t;
+                        hit = Some(RayHit {
+                            t,
+                            obstacle: Some(i),
+                        });
+                    }
+                }
+            }
+        }
+        hit
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -385,5 +531,169 @@ mod tests {
             let t = p.ray_cast(Vec3::new(0.0, 0.0, 3.0), -Vec3::Z, Vec3::ZERO, 5.0);
             assert!((t.unwrap() - 2.0).abs() < 1e-12, "{p:?}");
         }
+    }
+
+    /// Worlds of every kind: the clutter with unyawed boxes, triangulated primitives (one of
+    /// them moving) and a box with a hole added; the built-in scenes; the office of meshes.
+    pub(crate) fn worlds() -> Vec<World> {
+        use crate::world::mesh::{triangulate, Mesh, MeshSource, TriMesh};
+        use crate::world::{Motion, Obstacle};
+        use std::sync::Arc;
+        let mut clutter = clutter();
+        let mesh_of = |p: &Primitive, seg| {
+            let (v, t) = triangulate(p, seg);
+            Primitive::Mesh(Arc::new(Mesh {
+                source: MeshSource::Inline,
+                shape: TriMesh::new(&v, &t, 100_000).unwrap(),
+            }))
+        };
+        let mut extra = Vec::new();
+        for (k, p) in [
+            Primitive::Cuboid {
+                center: Vec3::new(2.0, 7.0, 1.0),
+                half: Vec3::new(0.5, 0.3, 1.0),
+                yaw: 0.0,
+            },
+            Primitive::Sphere {
+                center: Vec3::new(9.0, 2.0, 1.5),
+                radius: 0.7,
+            },
+            Primitive::Cylinder {
+                center: Vec3::new(5.0, 8.0, 1.0),
+                radius: 0.4,
+                half_height: 1.0,
+            },
+            Primitive::Cuboid {
+                center: Vec3::new(11.0, 7.5, 2.0),
+                half: Vec3::new(0.8, 0.2, 0.6),
+                yaw: 0.7,
+            },
+        ]
+        .iter()
+        .enumerate()
+        {
+            let motion = if k == 1 {
+                Motion::Waypoints {
+                    times: vec![0.0, 1.5],
+                    offsets: vec![Vec3::ZERO, Vec3::new(-1.0, 0.5, 0.0)],
+                }
+            } else {
+                Motion::Static
+            };
+            extra.push(Obstacle::new(
+                format!("mesh{k}"),
+                vec![mesh_of(p, 20)],
+                true,
+                motion,
+            ));
+        }
+        // Unyawed boxes, and a wall with a doorway (four boxes round a hole).
+        for k in 0..6 {
+            let c = Vec3::new(1.0 + 2.0 * k as f64, 4.5, 0.8);
+            extra.push(Obstacle::new(
+                format!("box{k}"),
+                vec![Primitive::Cuboid {
+                    center: c,
+                    half: Vec3::new(0.3, 0.2 + 0.1 * k as f64, 0.8),
+                    yaw: 0.0,
+                }],
+                true,
+                Motion::Static,
+            ));
+        }
+        let b = |c: Vec3, h: Vec3| Primitive::Cuboid {
+            center: c,
+            half: h,
+            yaw: 0.0,
+        };
+        extra.push(Obstacle::new(
+            "doorway",
+            vec![
+                b(Vec3::new(6.0, 1.0, 1.5), Vec3::new(0.1, 0.5, 1.5)),
+                b(Vec3::new(6.0, 3.0, 1.5), Vec3::new(0.1, 0.5, 1.5)),
+                b(Vec3::new(6.0, 2.0, 0.25), Vec3::new(0.1, 0.5, 0.25)),
+                b(Vec3::new(6.0, 2.0, 2.5), Vec3::new(0.1, 0.5, 0.5)),
+            ],
+            true,
+            Motion::Static,
+        ));
+        clutter.obstacles.extend(extra);
+        let clutter = World::new(clutter.obstacles);
+        let mut worlds = vec![clutter];
+        for name in ["office", "outdoor", "moving"] {
+            worlds.push(crate::scene::Scene::builtin(name).unwrap().world);
+        }
+        worlds.push(
+            crate::scene::load("scenes/office_mesh.toml", [])
+                .unwrap()
+                .world,
+        );
+        worlds
+    }
+
+    #[test]
+    fn given_worlds_of_every_kind_then_every_hit_is_the_reference_casts_to_the_bit() {
+        // GIVEN worlds of every primitive kind, meshes, moving obstacles and the scenes
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(33);
+        let (mut rays, mut hits, mut ties) = (0, 0, 0);
+        for world in worlds() {
+            let (lo, hi) = world.obstacles.iter().fold(
+                (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
+                |(lo, hi), o| {
+                    (
+                        lo.min(o.bound_center - Vec3::splat(o.bound_radius)),
+                        hi.max(o.bound_center + Vec3::splat(o.bound_radius)),
+                    )
+                },
+            );
+            for scene in [
+                RayScene::new(&world),
+                RayScene::new(&world).without_ground(),
+            ] {
+                for r in 0..20_000 {
+                    // WHEN a ray is cast from anywhere (inside obstacles too) in any direction,
+                    // some along axes, some as a camera's fan from one origin
+                    let o = Vec3::new(
+                        rng.random_range(lo.x - 1.0..hi.x + 1.0),
+                        rng.random_range(lo.y - 1.0..hi.y + 1.0),
+                        rng.random_range(-0.5..hi.z.max(1.0) + 1.0),
+                    );
+                    let mut d = Vec3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    );
+                    match r % 9 {
+                        0 => d = Vec3::new(d.x, 0.0, 0.0),
+                        1 => d = Vec3::new(0.0, d.y, 0.0),
+                        2 => d = Vec3::new(0.0, 0.0, d.z),
+                        3 => d = Vec3::new(d.x, d.y, 0.0),
+                        _ => {}
+                    }
+                    let d = d.normalize_or(Vec3::X);
+                    let t_max = [10.0, 1e3, f64::INFINITY][r % 3];
+                    let time = rng.random_range(0.0..2.0);
+                    let got = scene.cast(&world, o, d, t_max, time);
+                    let want = reference::cast(&scene, &world, o, d, t_max, time);
+                    // THEN the range is the same to the bit, and so is what was hit (another
+                    // obstacle only on an exact tie of ranges, as inside overlapping parts)
+                    rays += 1;
+                    let bits = |h: Option<RayHit>| h.map(|h| h.t.to_bits());
+                    assert_eq!(bits(got), bits(want), "{o} {d} {t_max} {time}");
+                    let (g, w) = (got.map(|h| h.obstacle), want.map(|h| h.obstacle));
+                    assert_eq!(g.map(|g| g.is_some()), w.map(|w| w.is_some()), "{o} {d}");
+                    if got.is_some() {
+                        hits += 1;
+                    }
+                    if g != w {
+                        ties += 1;
+                    }
+                }
+            }
+        }
+        // AND many rays hit something (58 648 of these 200 000, the rest leave the worlds'
+        // bounds or stop at t_max), and ties are rare
+        assert!(hits > rays / 4, "{hits} of {rays}");
+        assert!(ties < rays / 1000, "{ties} ties of {rays}");
     }
 }
