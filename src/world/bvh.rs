@@ -145,7 +145,7 @@ impl Bvh {
                 }
             }
         }
-        let (wide, leaves) = Self::widen(&nodes);
+        let (wide, leaves) = Self::widen(&nodes, &order, boxes);
         Bvh {
             nodes,
             wide,
@@ -155,51 +155,107 @@ impl Bvh {
     }
 
     /// The 4-wide tree of a binary one: each node takes its children, then, while it has fewer
-    /// than four, replaces the inner child of largest surface by that child's two children.
-    fn widen(nodes: &[Node]) -> (Vec<Node4>, Vec<[u32; 2]>) {
+    /// than four, replaces the child of largest surface by that child's two children (an inner
+    /// node) or by its items (a leaf whose items fit in the free slots). A leaf of several
+    /// items left as a child becomes a node of its items (up to four groups of consecutive
+    /// items), so that each item's own box is tested before its exact test.
+    fn widen(nodes: &[Node], order: &[u32], boxes: &[(Vec3, Vec3)]) -> (Vec<Node4>, Vec<[u32; 2]>) {
+        #[derive(Clone, Copy)]
+        enum Kid {
+            /// A binary node.
+            Node(usize),
+            /// Items `order[first..first + count]`.
+            Items(u32, u32),
+        }
         let empty = Node4 {
             bounds: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
             child: [0; 4],
         };
-        let area = |n: &Node| {
-            let e = [0, 1, 2].map(|k| f64::from(n.hi[k]) - f64::from(n.lo[k]));
+        let item_box = |first: u32, count: u32| {
+            let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+            for &i in &order[first as usize..(first + count) as usize] {
+                lo = lo.min(boxes[i as usize].0);
+                hi = hi.max(boxes[i as usize].1);
+            }
+            (
+                [down(lo.x), down(lo.y), down(lo.z)],
+                [up(hi.x), up(hi.y), up(hi.z)],
+            )
+        };
+        let bounds = |k: Kid| match k {
+            Kid::Node(n) => (nodes[n].lo, nodes[n].hi),
+            Kid::Items(first, count) => item_box(first, count),
+        };
+        let area = |k: Kid| {
+            let (lo, hi) = bounds(k);
+            let e = [0, 1, 2].map(|a| f64::from(hi[a]) - f64::from(lo[a]));
             e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+        };
+        // The children a kid opens into, if it fits in `free` more slots.
+        let open = |k: Kid, free: usize| -> Option<Vec<Kid>> {
+            match k {
+                Kid::Node(n) if nodes[n].count == 0 => {
+                    let f = nodes[n].first as usize;
+                    Some(vec![Kid::Node(f), Kid::Node(f + 1)])
+                }
+                Kid::Node(n) if nodes[n].count > 1 && nodes[n].count as usize <= free + 1 => {
+                    let (f, c) = (nodes[n].first, nodes[n].count);
+                    Some((f..f + c).map(|i| Kid::Items(i, 1)).collect())
+                }
+                _ => None,
+            }
         };
         let mut wide = vec![empty];
         let mut leaves = Vec::new();
-        // (binary node, its 4-wide node): the binary node's subtree still to lay out.
-        let mut todo = vec![(0usize, 0usize)];
-        while let Some((b, w)) = todo.pop() {
-            let mut kids: Vec<usize> = if nodes[b].count > 0 {
-                vec![b]
-            } else {
-                vec![nodes[b].first as usize, nodes[b].first as usize + 1]
-            };
+        // (kids of a 4-wide node, the node): still to lay out.
+        let root = if nodes[0].count == 0 {
+            let f = nodes[0].first as usize;
+            vec![Kid::Node(f), Kid::Node(f + 1)]
+        } else {
+            vec![Kid::Node(0)]
+        };
+        let mut todo = vec![(root, 0usize)];
+        while let Some((mut kids, w)) = todo.pop() {
             while kids.len() < 4 {
-                let Some(k) = (0..kids.len())
-                    .filter(|&k| nodes[kids[k]].count == 0)
-                    .max_by(|&x, &y| area(&nodes[kids[x]]).total_cmp(&area(&nodes[kids[y]])))
+                let free = 4 - kids.len();
+                let Some((k, more)) = (0..kids.len())
+                    .filter_map(|k| open(kids[k], free).map(|m| (k, m)))
+                    .max_by(|x, y| area(kids[x.0]).total_cmp(&area(kids[y.0])))
                 else {
                     break;
                 };
-                let first = nodes[kids[k]].first as usize;
-                kids[k] = first;
-                kids.insert(k + 1, first + 1);
+                kids.splice(k..k + 1, more);
             }
             for (slot, &k) in kids.iter().enumerate() {
-                let n = &nodes[k];
+                let (lo, hi) = bounds(k);
                 for axis in 0..3 {
-                    wide[w].bounds[0][axis][slot] = n.lo[axis];
-                    wide[w].bounds[1][axis][slot] = n.hi[axis];
+                    wide[w].bounds[0][axis][slot] = lo[axis];
+                    wide[w].bounds[1][axis][slot] = hi[axis];
                 }
-                wide[w].child[slot] = if n.count > 0 {
-                    leaves.push([n.first, n.count]);
-                    LEAF | (leaves.len() - 1) as u32
-                } else {
-                    wide.push(empty);
-                    todo.push((k, wide.len() - 1));
-                    (wide.len() - 1) as u32
+                let (first, count) = match k {
+                    Kid::Node(n) if nodes[n].count == 0 => {
+                        let f = nodes[n].first as usize;
+                        wide.push(empty);
+                        todo.push((vec![Kid::Node(f), Kid::Node(f + 1)], wide.len() - 1));
+                        wide[w].child[slot] = (wide.len() - 1) as u32;
+                        continue;
+                    }
+                    Kid::Node(n) => (nodes[n].first, nodes[n].count),
+                    Kid::Items(first, count) => (first, count),
                 };
+                if count > 1 {
+                    // Up to four groups of consecutive items.
+                    let g = count.div_ceil(4);
+                    let groups = (0..count.div_ceil(g))
+                        .map(|j| Kid::Items(first + j * g, g.min(count - j * g)))
+                        .collect();
+                    wide.push(empty);
+                    todo.push((groups, wide.len() - 1));
+                    wide[w].child[slot] = (wide.len() - 1) as u32;
+                } else {
+                    leaves.push([first, count]);
+                    wide[w].child[slot] = LEAF | (leaves.len() - 1) as u32;
+                }
             }
         }
         (wide, leaves)
@@ -352,7 +408,7 @@ impl Bvh {
         let mut found = None;
         let slack = |best: f64| best * 1.000_001 + 1e-6;
         // Entries (node or LEAF | leaf, entry t), the nearest on top.
-        let mut stack = [(0u32, 0.0f32); 64];
+        let mut stack = [(0u32, 0.0f32); 32];
         let mut spill: Vec<(u32, f32)> = Vec::new();
         let mut sp = 1usize;
         loop {
