@@ -32,14 +32,15 @@ struct Node {
     count: u32,
 }
 
-/// One node of the 4-wide tree: the boxes of its four children, `bounds[0]` the low and
-/// `bounds[1]` the high corners, axis by axis then child by child (m, `f32`, padded as the
-/// binary tree's); `child[i]` is a node index, or [`LEAF`] with an index into `Bvh::leaves`.
+/// One node of the 4-wide tree: the boxes of its four children, `lo` the low and `hi` the
+/// high corners, axis by axis then child by child (m, `f32`, padded as the binary tree's);
+/// `child[i]` is a node index, or [`LEAF`] with the position of one item in `Bvh::order`.
 /// Unused slots have an empty box (low `+∞`, high `−∞`) that every ray misses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
 struct Node4 {
-    bounds: [[[f32; 4]; 3]; 2],
+    lo: [[f32; 4]; 3],
+    hi: [[f32; 4]; 3],
     child: [u32; 4],
 }
 
@@ -52,8 +53,6 @@ pub struct Bvh {
     nodes: Vec<Node>,
     /// The 4-wide tree of the ray casts, root first.
     wide: Vec<Node4>,
-    /// The leaves of the 4-wide tree: `(first, count)` in `order`.
-    leaves: Vec<[u32; 2]>,
     /// Item indices in leaf order.
     order: Vec<u32>,
 }
@@ -145,13 +144,8 @@ impl Bvh {
                 }
             }
         }
-        let (wide, leaves) = Self::widen(&nodes, &order, boxes);
-        Bvh {
-            nodes,
-            wide,
-            leaves,
-            order,
-        }
+        let wide = Self::widen(&nodes, &order, boxes);
+        Bvh { nodes, wide, order }
     }
 
     /// The 4-wide tree of a binary one: each node takes its children, then, while it has fewer
@@ -159,7 +153,7 @@ impl Bvh {
     /// node) or by its items (a leaf whose items fit in the free slots). A leaf of several
     /// items left as a child becomes a node of its items (up to four groups of consecutive
     /// items), so that each item's own box is tested before its exact test.
-    fn widen(nodes: &[Node], order: &[u32], boxes: &[(Vec3, Vec3)]) -> (Vec<Node4>, Vec<[u32; 2]>) {
+    fn widen(nodes: &[Node], order: &[u32], boxes: &[(Vec3, Vec3)]) -> Vec<Node4> {
         #[derive(Clone, Copy)]
         enum Kid {
             /// A binary node.
@@ -168,7 +162,8 @@ impl Bvh {
             Items(u32, u32),
         }
         let empty = Node4 {
-            bounds: [[[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]],
+            lo: [[f32::INFINITY; 4]; 3],
+            hi: [[f32::NEG_INFINITY; 4]; 3],
             child: [0; 4],
         };
         let item_box = |first: u32, count: u32| {
@@ -206,7 +201,6 @@ impl Bvh {
             }
         };
         let mut wide = vec![empty];
-        let mut leaves = Vec::new();
         // (kids of a 4-wide node, the node): still to lay out.
         let root = if nodes[0].count == 0 {
             let f = nodes[0].first as usize;
@@ -229,8 +223,8 @@ impl Bvh {
             for (slot, &k) in kids.iter().enumerate() {
                 let (lo, hi) = bounds(k);
                 for axis in 0..3 {
-                    wide[w].bounds[0][axis][slot] = lo[axis];
-                    wide[w].bounds[1][axis][slot] = hi[axis];
+                    wide[w].lo[axis][slot] = lo[axis];
+                    wide[w].hi[axis][slot] = hi[axis];
                 }
                 let (first, count) = match k {
                     Kid::Node(n) if nodes[n].count == 0 => {
@@ -253,12 +247,11 @@ impl Bvh {
                     todo.push((groups, wide.len() - 1));
                     wide[w].child[slot] = (wide.len() - 1) as u32;
                 } else {
-                    leaves.push([first, count]);
-                    wide[w].child[slot] = LEAF | (leaves.len() - 1) as u32;
+                    wide[w].child[slot] = LEAF | first;
                 }
             }
         }
-        (wide, leaves)
+        wide
     }
 
     /// Partitions `items` by the cheapest SAH plane over the binned centroids; returns the size
@@ -401,36 +394,41 @@ impl Bvh {
                 f32::MAX.copysign(i)
             }
         });
-        // Plane of entry per axis: the low one (0) for a positive direction.
-        let near = inv.map(|i| usize::from(i < 0.0));
+        // Per axis, whether the ray enters by the high plane (a negative direction).
+        let neg = inv.map(|i| i < 0.0);
         let inv = inv.map(f32x4::splat);
         let mut best = t_max;
         let mut found = None;
         let slack = |best: f64| best * 1.000_001 + 1e-6;
-        // Entries (node or LEAF | leaf, entry t), the nearest on top.
+        // Entries (node or LEAF | item position, entry t), the nearest on top.
         let mut stack = [(0u32, 0.0f32); 32];
         let mut spill: Vec<(u32, f32)> = Vec::new();
-        let mut sp = 1usize;
+        let mut sp = 0usize;
+        // The entry to visit next (the nearest child just entered), before the stack.
+        let mut next = Some((0u32, 0.0f32));
         loop {
-            let (code, entry) = if sp > 0 {
-                sp -= 1;
-                stack[sp]
-            } else if let Some(e) = spill.pop() {
-                e
+            let code = if let Some((code, _)) = next.take() {
+                code
             } else {
-                break;
+                let (code, entry) = if sp > 0 {
+                    sp -= 1;
+                    stack[sp]
+                } else if let Some(e) = spill.pop() {
+                    e
+                } else {
+                    break;
+                };
+                if f64::from(entry) > slack(best) {
+                    continue;
+                }
+                code
             };
-            if f64::from(entry) > slack(best) {
-                continue;
-            }
             if code & LEAF != 0 {
-                let [a, n] = self.leaves[(code & !LEAF) as usize];
-                for &item in &self.order[a as usize..(a + n) as usize] {
-                    if let Some(t) = hit(item, best) {
-                        if t < best {
-                            best = t;
-                            found = Some((t, item));
-                        }
+                let item = self.order[(code & !LEAF) as usize];
+                if let Some(t) = hit(item, best) {
+                    if t < best {
+                        best = t;
+                        found = Some((t, item));
                     }
                 }
                 continue;
@@ -438,29 +436,36 @@ impl Bvh {
             let node = &self.wide[code as usize];
             let (mut t0, mut t1) = (f32x4::ZERO, f32x4::splat(best as f32 * 1.000_001 + 1e-6));
             for k in 0..3 {
-                let lo = f32x4::from(node.bounds[near[k]][k]);
-                let hi = f32x4::from(node.bounds[1 - near[k]][k]);
+                let (lo, hi) = if neg[k] {
+                    (&node.hi[k], &node.lo[k])
+                } else {
+                    (&node.lo[k], &node.hi[k])
+                };
                 // No NaN: the inverses are finite and nonzero, the bounds finite or ±∞.
-                t0 = t0.fast_max((lo - o[k]) * inv[k]);
-                t1 = t1.fast_min((hi - o[k]) * inv[k]);
+                t0 = t0.fast_max((f32x4::from(*lo) - o[k]) * inv[k]);
+                t1 = t1.fast_min((f32x4::from(*hi) - o[k]) * inv[k]);
             }
-            let entered = t0.simd_le(t1).to_bitmask();
+            let mut entered = t0.simd_le(t1).to_bitmask();
             let t0 = t0.to_array();
             // The children entered, farthest first.
             let mut kids = [(0u32, 0.0f32); 4];
             let mut m = 0;
-            for i in 0..4 {
-                if entered & (1 << i) != 0 {
-                    let mut j = m;
-                    while j > 0 && kids[j - 1].1 < t0[i] {
-                        kids[j] = kids[j - 1];
-                        j -= 1;
-                    }
-                    kids[j] = (node.child[i], t0[i]);
-                    m += 1;
+            while entered != 0 {
+                let i = entered.trailing_zeros() as usize;
+                entered &= entered - 1;
+                let mut j = m;
+                while j > 0 && kids[j - 1].1 < t0[i] {
+                    kids[j] = kids[j - 1];
+                    j -= 1;
                 }
+                kids[j] = (node.child[i], t0[i]);
+                m += 1;
             }
-            for &kid in &kids[..m] {
+            if m == 0 {
+                continue;
+            }
+            next = Some(kids[m - 1]);
+            for &kid in &kids[..m - 1] {
                 if sp < stack.len() {
                     stack[sp] = kid;
                     sp += 1;
