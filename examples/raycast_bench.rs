@@ -7,10 +7,11 @@
 //! `cargo run --release --example raycast_bench -- [OUT_DIR]` also writes `OUT_DIR/office.obj`
 //! and `OUT_DIR/rays.f32` (origin and direction per ray, little-endian f32) for Open3D.
 //!
-//! `raycast_bench --once prim|mesh POSES` casts the rays of the first `POSES` poses once on one
-//! thread and prints the hit count and the sum of the ranges (m): the run to count instructions
-//! per ray with `valgrind --tool=callgrind` (the difference of two pose counts divided by the
-//! difference of their rays removes the setup).
+//! `raycast_bench --once prim|mesh POSES [THREADS]` casts the rays of the first `POSES` poses
+//! once (on one thread unless `THREADS` is given) and prints the hit count and the sum of the
+//! ranges (m): the run to count instructions per ray with `valgrind --tool=callgrind` (the
+//! difference of two pose counts divided by the difference of their rays removes the setup),
+//! or CPU time per ray with `perf stat` on 1 and 2 threads.
 
 use quadnav::math::Vec3;
 use quadnav::perception::{DepthConfig, RayPattern};
@@ -103,13 +104,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         } else {
             (&mesh_world, RayScene::new(&mesh_world).without_ground())
         };
-        let (mut hits, mut sum) = (0usize, 0.0f64);
-        for (o, d) in &rays {
-            if let Some(h) = scene.cast(w, *o, *d, 1e3, 0.0) {
-                hits += 1;
-                sum += h.t;
-            }
-        }
+        let threads: usize = args.get(3).map_or(Ok(1), |p| p.parse())?;
+        let cast = |c: &[(Vec3, Vec3)]| {
+            c.iter()
+                .filter_map(|(o, d)| scene.cast(w, *o, *d, 1e3, 0.0))
+                .fold((0usize, 0.0f64), |(n, s), h| (n + 1, s + h.t))
+        };
+        // Summed chunk by chunk in order: the same sum whatever the thread count.
+        let parts: Vec<(usize, f64)> = if threads == 1 {
+            rays.chunks(4096).map(cast).collect()
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()?;
+            pool.install(|| rays.par_chunks(4096).map(cast).collect())
+        };
+        let (hits, sum) = parts
+            .iter()
+            .fold((0, 0.0), |(n, s), &(m, t)| (n + m, s + t));
         println!(
             "{kind}: {} rays, {hits} hits, range sum {sum:.17e} m",
             rays.len()
