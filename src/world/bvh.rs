@@ -447,6 +447,14 @@ impl Bvh {
             }
             let mut entered = t0.simd_le(t1).to_bitmask();
             let t0 = t0.to_array();
+            if entered.count_ones() <= 1 {
+                // None or one child entered (the most common case): no sorting.
+                if entered != 0 {
+                    let i = entered.trailing_zeros() as usize;
+                    next = Some((node.child[i], t0[i]));
+                }
+                continue;
+            }
             // The children entered, farthest first.
             let mut kids = [(0u32, 0.0f32); 4];
             let mut m = 0;
@@ -460,9 +468,6 @@ impl Bvh {
                 }
                 kids[j] = (node.child[i], t0[i]);
                 m += 1;
-            }
-            if m == 0 {
-                continue;
             }
             next = Some(kids[m - 1]);
             for &kid in &kids[..m - 1] {
