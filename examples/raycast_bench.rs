@@ -6,6 +6,12 @@
 //!
 //! `cargo run --release --example raycast_bench -- [OUT_DIR]` also writes `OUT_DIR/office.obj`
 //! and `OUT_DIR/rays.f32` (origin and direction per ray, little-endian f32) for Open3D.
+//!
+//! `raycast_bench --once prim|mesh POSES [THREADS]` casts the rays of the first `POSES` poses
+//! once (on one thread unless `THREADS` is given) and prints the hit count and the sum of the
+//! ranges (m): the run to count instructions per ray with `valgrind --tool=callgrind` (the
+//! difference of two pose counts divided by the difference of their rays removes the setup),
+//! or CPU time per ray with `perf stat` on 1 and 2 threads.
 
 use quadnav::math::Vec3;
 use quadnav::perception::{DepthConfig, RayPattern};
@@ -15,11 +21,11 @@ use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use std::sync::Arc;
 
-fn rays() -> Vec<(Vec3, Vec3)> {
+fn rays(poses: usize) -> Vec<(Vec3, Vec3)> {
     let pattern = RayPattern::depth(&DepthConfig::default());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let mut out = Vec::with_capacity(2000 * pattern.dirs.len());
-    for _ in 0..2000 {
+    let mut out = Vec::with_capacity(poses * pattern.dirs.len());
+    for _ in 0..poses {
         let p = Vec3::new(
             rng.random_range(0.3..9.7),
             rng.random_range(0.3..7.7),
@@ -58,7 +64,9 @@ fn rate(world: &World, scene: &RayScene, rays: &[(Vec3, Vec3)], threads: usize) 
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args().nth(1);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let once = args.first().is_some_and(|a| a == "--once");
+    let out = if once { None } else { args.first().cloned() };
     let office = quadnav::scene::load("office", [])?;
     let world = office.world.clone();
     // The office triangulated into one mesh.
@@ -87,7 +95,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         true,
         Motion::Static,
     )]);
-    let rays = rays();
+    if once {
+        let kind = args.get(1).map_or("mesh", String::as_str);
+        let poses: usize = args.get(2).map_or(Ok(100), |p| p.parse())?;
+        let rays = rays(poses);
+        let (w, scene) = if kind == "prim" {
+            (&world, RayScene::new(&world).without_ground())
+        } else {
+            (&mesh_world, RayScene::new(&mesh_world).without_ground())
+        };
+        let threads: usize = args.get(3).map_or(Ok(1), |p| p.parse())?;
+        let cast = |c: &[(Vec3, Vec3)]| {
+            c.iter()
+                .filter_map(|(o, d)| scene.cast(w, *o, *d, 1e3, 0.0))
+                .fold((0usize, 0.0f64), |(n, s), h| (n + 1, s + h.t))
+        };
+        // Summed chunk by chunk in order: the same sum whatever the thread count.
+        let parts: Vec<(usize, f64)> = if threads == 1 {
+            rays.chunks(4096).map(cast).collect()
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()?;
+            pool.install(|| rays.par_chunks(4096).map(cast).collect())
+        };
+        let (hits, sum) = parts
+            .iter()
+            .fold((0, 0.0), |(n, s), &(m, t)| (n + m, s + t));
+        println!(
+            "{kind}: {} rays, {hits} hits, range sum {sum:.17e} m",
+            rays.len()
+        );
+        return Ok(());
+    }
+    let rays = rays(2000);
     if let Some(dir) = out {
         let dir = std::path::Path::new(&dir);
         std::fs::create_dir_all(dir)?;

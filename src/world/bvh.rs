@@ -6,8 +6,14 @@
 //! [`LEAF_MAX`] items. Node boxes are stored in `f32` (32-byte nodes, two per cache line),
 //! rounded outwards and padded, so every box still contains its items exactly as given in
 //! `f64`; the exact tests run on the items in `f64`.
+//!
+//! Ray casts run on a 4-wide copy of the tree (each binary node and up to two levels below it
+//! collapsed into one node of four child boxes, stored axis by axis so the four slab tests are
+//! one vector operation per plane): the same padded `f32` boxes, so the same items are admitted
+//! and the nearest hit is the binary tree's to the bit.
 
 use crate::math::Vec3;
+use wide::f32x4;
 
 /// Most items in a leaf.
 pub const LEAF_MAX: usize = 4;
@@ -26,10 +32,27 @@ struct Node {
     count: u32,
 }
 
+/// One node of the 4-wide tree: the boxes of its four children, `lo` the low and `hi` the
+/// high corners, axis by axis then child by child (m, `f32`, padded as the binary tree's);
+/// `child[i]` is a node index, or [`LEAF`] with the position of one item in `Bvh::order`.
+/// Unused slots have an empty box (low `+∞`, high `−∞`) that every ray misses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+struct Node4 {
+    lo: [[f32; 4]; 3],
+    hi: [[f32; 4]; 3],
+    child: [u32; 4],
+}
+
+/// The flag of a leaf in [`Node4::child`].
+const LEAF: u32 = 1 << 31;
+
 /// The hierarchy over `n` items, each known by its index `0..n`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
     nodes: Vec<Node>,
+    /// The 4-wide tree of the ray casts, root first.
+    wide: Vec<Node4>,
     /// Item indices in leaf order.
     order: Vec<u32>,
 }
@@ -121,7 +144,114 @@ impl Bvh {
                 }
             }
         }
-        Bvh { nodes, order }
+        let wide = Self::widen(&nodes, &order, boxes);
+        Bvh { nodes, wide, order }
+    }
+
+    /// The 4-wide tree of a binary one: each node takes its children, then, while it has fewer
+    /// than four, replaces the child of largest surface by that child's two children (an inner
+    /// node) or by its items (a leaf whose items fit in the free slots). A leaf of several
+    /// items left as a child becomes a node of its items (up to four groups of consecutive
+    /// items), so that each item's own box is tested before its exact test.
+    fn widen(nodes: &[Node], order: &[u32], boxes: &[(Vec3, Vec3)]) -> Vec<Node4> {
+        #[derive(Clone, Copy)]
+        enum Kid {
+            /// A binary node.
+            Node(usize),
+            /// Items `order[first..first + count]`.
+            Items(u32, u32),
+        }
+        let empty = Node4 {
+            lo: [[f32::INFINITY; 4]; 3],
+            hi: [[f32::NEG_INFINITY; 4]; 3],
+            child: [0; 4],
+        };
+        let item_box = |first: u32, count: u32| {
+            let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+            for &i in &order[first as usize..(first + count) as usize] {
+                lo = lo.min(boxes[i as usize].0);
+                hi = hi.max(boxes[i as usize].1);
+            }
+            (
+                [down(lo.x), down(lo.y), down(lo.z)],
+                [up(hi.x), up(hi.y), up(hi.z)],
+            )
+        };
+        let bounds = |k: Kid| match k {
+            Kid::Node(n) => (nodes[n].lo, nodes[n].hi),
+            Kid::Items(first, count) => item_box(first, count),
+        };
+        let area = |k: Kid| {
+            let (lo, hi) = bounds(k);
+            let e = [0, 1, 2].map(|a| f64::from(hi[a]) - f64::from(lo[a]));
+            e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+        };
+        // The children a kid opens into, if it fits in `free` more slots.
+        let open = |k: Kid, free: usize| -> Option<Vec<Kid>> {
+            match k {
+                Kid::Node(n) if nodes[n].count == 0 => {
+                    let f = nodes[n].first as usize;
+                    Some(vec![Kid::Node(f), Kid::Node(f + 1)])
+                }
+                Kid::Node(n) if nodes[n].count > 1 && nodes[n].count as usize <= free + 1 => {
+                    let (f, c) = (nodes[n].first, nodes[n].count);
+                    Some((f..f + c).map(|i| Kid::Items(i, 1)).collect())
+                }
+                _ => None,
+            }
+        };
+        let mut wide = vec![empty];
+        // (kids of a 4-wide node, the node): still to lay out.
+        let root = if nodes[0].count == 0 {
+            let f = nodes[0].first as usize;
+            vec![Kid::Node(f), Kid::Node(f + 1)]
+        } else {
+            vec![Kid::Node(0)]
+        };
+        let mut todo = vec![(root, 0usize)];
+        while let Some((mut kids, w)) = todo.pop() {
+            while kids.len() < 4 {
+                let free = 4 - kids.len();
+                let Some((k, more)) = (0..kids.len())
+                    .filter_map(|k| open(kids[k], free).map(|m| (k, m)))
+                    .max_by(|x, y| area(kids[x.0]).total_cmp(&area(kids[y.0])))
+                else {
+                    break;
+                };
+                kids.splice(k..k + 1, more);
+            }
+            for (slot, &k) in kids.iter().enumerate() {
+                let (lo, hi) = bounds(k);
+                for axis in 0..3 {
+                    wide[w].lo[axis][slot] = lo[axis];
+                    wide[w].hi[axis][slot] = hi[axis];
+                }
+                let (first, count) = match k {
+                    Kid::Node(n) if nodes[n].count == 0 => {
+                        let f = nodes[n].first as usize;
+                        wide.push(empty);
+                        todo.push((vec![Kid::Node(f), Kid::Node(f + 1)], wide.len() - 1));
+                        wide[w].child[slot] = (wide.len() - 1) as u32;
+                        continue;
+                    }
+                    Kid::Node(n) => (nodes[n].first, nodes[n].count),
+                    Kid::Items(first, count) => (first, count),
+                };
+                if count > 1 {
+                    // Up to four groups of consecutive items.
+                    let g = count.div_ceil(4);
+                    let groups = (0..count.div_ceil(g))
+                        .map(|j| Kid::Items(first + j * g, g.min(count - j * g)))
+                        .collect();
+                    wide.push(empty);
+                    todo.push((groups, wide.len() - 1));
+                    wide[w].child[slot] = (wide.len() - 1) as u32;
+                } else {
+                    wide[w].child[slot] = LEAF | first;
+                }
+            }
+        }
+        wide
     }
 
     /// Partitions `items` by the cheapest SAH plane over the binned centroids; returns the size
@@ -239,8 +369,127 @@ impl Bvh {
     /// `dir`): `hit(item, t_best)` returns the item's hit `t` (below `t_best`) or `None`; the
     /// traversal visits nearer boxes first and skips boxes beyond the best hit so far.
     /// Returns the hit `t` and its item.
+    ///
+    /// Four child boxes are tested at once in `f32` against the padded boxes (the slab planes
+    /// chosen by the signs of `dir`, a zero component's inverse taken as `±f32::MAX` so that
+    /// no NaN arises); a box entered up to a relative 1e-6 plus 1e-6 m past the best hit is
+    /// still visited, so no item the exact test would accept is skipped.
     #[inline]
     pub fn cast<F: FnMut(u32, f64) -> Option<f64>>(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_max: f64,
+        mut hit: F,
+    ) -> Option<(f64, u32)> {
+        if self.wide.is_empty() {
+            return None;
+        }
+        let o = [origin.x, origin.y, origin.z].map(|x| f32x4::splat(x as f32));
+        let inv = [dir.x, dir.y, dir.z].map(|d| {
+            let i = 1.0 / d as f32;
+            if i.is_finite() {
+                i
+            } else {
+                f32::MAX.copysign(i)
+            }
+        });
+        // Per axis, whether the ray enters by the high plane (a negative direction).
+        let neg = inv.map(|i| i < 0.0);
+        let inv = inv.map(f32x4::splat);
+        let mut best = t_max;
+        let mut found = None;
+        let slack = |best: f64| best * 1.000_001 + 1e-6;
+        // Entries (node or LEAF | item position, entry t), the nearest on top.
+        let mut stack = [(0u32, 0.0f32); 32];
+        let mut spill: Vec<(u32, f32)> = Vec::new();
+        let mut sp = 0usize;
+        // The entry to visit next (the nearest child just entered), before the stack.
+        let mut next = Some((0u32, 0.0f32));
+        loop {
+            let code = if let Some((code, _)) = next.take() {
+                code
+            } else {
+                let (code, entry) = if sp > 0 {
+                    sp -= 1;
+                    stack[sp]
+                } else if let Some(e) = spill.pop() {
+                    e
+                } else {
+                    break;
+                };
+                if f64::from(entry) > slack(best) {
+                    continue;
+                }
+                code
+            };
+            if code & LEAF != 0 {
+                let item = self.order[(code & !LEAF) as usize];
+                if let Some(t) = hit(item, best) {
+                    if t < best {
+                        best = t;
+                        found = Some((t, item));
+                    }
+                }
+                continue;
+            }
+            let node = &self.wide[code as usize];
+            let (mut t0, mut t1) = (f32x4::ZERO, f32x4::splat(best as f32 * 1.000_001 + 1e-6));
+            for k in 0..3 {
+                let (lo, hi) = if neg[k] {
+                    (&node.hi[k], &node.lo[k])
+                } else {
+                    (&node.lo[k], &node.hi[k])
+                };
+                // No NaN: the inverses are finite and nonzero, the bounds finite or ±∞.
+                t0 = t0.fast_max((f32x4::from(*lo) - o[k]) * inv[k]);
+                t1 = t1.fast_min((f32x4::from(*hi) - o[k]) * inv[k]);
+            }
+            let mut entered = t0.simd_le(t1).to_bitmask();
+            let t0 = t0.to_array();
+            if entered.count_ones() <= 1 {
+                // None or one child entered (the most common case): no sorting.
+                if entered != 0 {
+                    let i = entered.trailing_zeros() as usize;
+                    next = Some((node.child[i], t0[i]));
+                }
+                continue;
+            }
+            // The children entered, farthest first.
+            let mut kids = [(0u32, 0.0f32); 4];
+            let mut m = 0;
+            while entered != 0 {
+                let i = entered.trailing_zeros() as usize;
+                entered &= entered - 1;
+                let mut j = m;
+                while j > 0 && kids[j - 1].1 < t0[i] {
+                    kids[j] = kids[j - 1];
+                    j -= 1;
+                }
+                kids[j] = (node.child[i], t0[i]);
+                m += 1;
+            }
+            next = Some(kids[m - 1]);
+            for &kid in &kids[..m - 1] {
+                if sp < stack.len() {
+                    stack[sp] = kid;
+                    sp += 1;
+                } else {
+                    // Deeper than the inline stack: the excess goes below it, on the heap, in
+                    // order (popped after the inline stack empties, so the order is kept).
+                    spill.push(stack[0]);
+                    stack.copy_within(1.., 0);
+                    stack[sp - 1] = kid;
+                }
+            }
+        }
+        found
+    }
+
+    /// [`Bvh::cast`] on the binary tree, as it was before the 4-wide tree: the reference the
+    /// tests compare the 4-wide traversal with.
+    #[cfg(test)]
+    pub(crate) fn cast_binary<F: FnMut(u32, f64) -> Option<f64>>(
         &self,
         origin: Vec3,
         dir: Vec3,
@@ -478,6 +727,64 @@ mod tests {
                 .filter_map(|(i, (a, b))| slab(*a, *b, o, d, 30.0).map(|t| (t, i as u32)))
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             assert_eq!(got.map(|g| g.0), want.map(|w| w.0), "ray {o} {d}");
+        }
+    }
+
+    #[test]
+    fn given_random_boxes_then_the_wide_cast_gives_the_binary_casts_hit_to_the_bit() {
+        // GIVEN hierarchies of 1 to 3 000 random boxes, and of boxes nested along a line (a
+        // deep tree, past the inline stack)
+        let mut sets: Vec<Vec<(Vec3, Vec3)>> = [1, 2, 3, 5, 17, 300, 3000]
+            .iter()
+            .map(|&n| random_boxes(n, n as u64))
+            .collect();
+        sets.push(
+            (0..2000)
+                .map(|i| {
+                    let x = 1.5f64.powi(i % 60);
+                    (Vec3::new(x, -0.1, -0.1), Vec3::new(x * 1.01, 0.1, 0.1))
+                })
+                .collect(),
+        );
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        for boxes in &sets {
+            let bvh = Bvh::build(boxes);
+            for r in 0..4000 {
+                // WHEN a random ray is cast (some along an axis, some from a box's corner)
+                let mut o = Vec3::new(
+                    rng.random_range(-12.0..12.0),
+                    rng.random_range(-12.0..12.0),
+                    rng.random_range(-1.0..6.0),
+                );
+                if r % 7 == 0 {
+                    o = boxes[r % boxes.len()].0;
+                }
+                let mut d = Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                match r % 5 {
+                    0 => d = Vec3::new(d.x, 0.0, 0.0),
+                    1 => d = Vec3::new(0.0, d.y, -0.0),
+                    _ => {}
+                }
+                let d = d.normalize_or(Vec3::X);
+                let t_max = if r % 3 == 0 { f64::INFINITY } else { 30.0 };
+                let exact = |i: u32, best: f64| {
+                    let (a, b) = boxes[i as usize];
+                    slab(a, b, o, d, best).filter(|&t| t < best)
+                };
+                let got = bvh.cast(o, d, t_max, exact);
+                let want = bvh.cast_binary(o, d, t_max, exact);
+                // THEN the hit is the same to the bit, on an item that is hit there (another
+                // than the binary tree's only on a tie, as from inside overlapping boxes)
+                let bits = |h: Option<(f64, u32)>| h.map(|h| h.0.to_bits());
+                assert_eq!(bits(got), bits(want), "ray {o} {d}");
+                if let Some((t, i)) = got {
+                    assert_eq!(exact(i, f64::INFINITY), Some(t));
+                }
+            }
         }
     }
 
