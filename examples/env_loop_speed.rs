@@ -9,7 +9,9 @@
 //! ```
 //!
 //! Each figure is the best of 5 rounds of STEPS control steps (default 200 000): on a shared
-//! machine the fastest round is the one least disturbed by other work. The observation, the
+//! machine the fastest round is the one least disturbed by other work. For instruction counts
+//! (`valgrind --tool=callgrind`), `ENV_LOOP_ROUNDS=1 ENV_LOOP_MODE=contacts_only` runs one
+//! round of that mode only. The observation, the
 //! reward and the Python call are not included: this is what bounds the environment's speed.
 
 use quadnav::control::AccelerationCommand;
@@ -59,6 +61,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if scenes.is_empty() {
         scenes = scene::BUILTIN.iter().map(|(n, _)| n.to_string()).collect();
     }
+    let rounds: usize = std::env::var("ENV_LOOP_ROUNDS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(5);
+    let only = std::env::var("ENV_LOOP_MODE").ok();
     println!("| scene | exact η_min | best µs per control step | steps per s | episodes |");
     println!("|---|---|---|---|---|");
     for name in &scenes {
@@ -67,7 +74,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ("summary_only", FlightOptions::summary_only()),
             ("contacts_only", FlightOptions::contacts_only()),
         ] {
-            let rounds: Vec<(f64, usize)> = (0..5).map(|_| run(&p, &options, steps)).collect();
+            if only.as_deref().is_some_and(|m| m != mode) {
+                continue;
+            }
+            let rounds: Vec<(f64, usize)> = (0..rounds).map(|_| run(&p, &options, steps)).collect();
             let (best, episodes) =
                 rounds
                     .iter()
