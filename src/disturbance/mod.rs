@@ -174,6 +174,11 @@ pub struct ForceField {
 }
 
 impl ForceField {
+    /// Whether the field has no disturbance (its force is then zero at every instant).
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
     /// The field of `disturbances`; turbulence `i` (its index in the slice) is generated from
     /// `seed` and `i` ([`dryden::gust_seed`]).
     pub fn new(disturbances: &[Disturbance], seed: u64) -> Self {

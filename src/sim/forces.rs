@@ -64,7 +64,12 @@ impl ForceLoop {
     }
 
     /// The real f_e (N) at a physics substep at `t` (s).
+    #[inline]
     pub(super) fn physics(&mut self, t: f64) -> Vec3 {
+        if self.field.is_empty() {
+            // What `at` gives without disturbances, without the call.
+            return Vec3::ZERO;
+        }
         self.field.at(t).total
     }
 

@@ -22,7 +22,7 @@ use crate::control::{ControlError, ControlInput, Controller, SensingRequest};
 use crate::math::{Mat3, Vec3, E3};
 use crate::perception::{NearPoint, PointSensor, SensorModel};
 use crate::safety::{cbf, FilterReport, SensedPrimitive, Sensor};
-use crate::vehicle::{rk4_step, Input, Mixer, State};
+use crate::vehicle::{Coefficients, Input, Mixer, State};
 use crate::world::{BodyDistance, BodyPose, QueryScratch, SensedObstacle};
 use std::fmt;
 
@@ -575,10 +575,11 @@ impl Stepper {
         }
         let mut s = state;
         let mut supported = false;
+        let coefficients = Coefficients::new(vehicle);
         for j in 0..self.n_sub {
             let tp = t + j as f64 * self.dt_p;
             let f = self.forces.physics(tp);
-            s = rk4_step(vehicle, &s, &u, f, Vec3::ZERO, self.dt_p);
+            s = coefficients.rk4_step(&s, &u, f, Vec3::ZERO, self.dt_p);
             // The ground z = 0 is a floor: the body cannot sink into it.
             let c = ground_clearance(&s, self.half);
             if c < 0.0 {

@@ -107,22 +107,49 @@ struct Derivative {
     dw: Vec3,
 }
 
-/// What [`derivative`] needs of the vehicle, with the reciprocals taken once per RK4 step
-/// instead of at every evaluation.
-#[derive(Clone, Copy)]
-struct Coefficients {
+/// What the dynamics need of the vehicle, with the reciprocals taken once instead of at every
+/// evaluation: build it once for several steps and integrate each with
+/// [`Coefficients::rk4_step`] (the same result as [`rk4_step`], bit for bit).
+#[derive(Clone, Copy, Debug)]
+pub struct Coefficients {
     inertia: Vec3,
     inv_mass: f64,
     inv_inertia: Vec3,
 }
 
 impl Coefficients {
-    fn new(p: &VehicleParams) -> Self {
+    /// The coefficients of vehicle `p`: its inertia (kg·m²) and the reciprocals of its mass
+    /// (1/kg) and inertia (1/(kg·m²)).
+    pub fn new(p: &VehicleParams) -> Self {
         Coefficients {
             inertia: p.inertia,
             inv_mass: 1.0 / p.mass,
             inv_inertia: Vec3::ONE / p.inertia,
         }
+    }
+
+    /// [`rk4_step`] with these coefficients: one classic RK4 step of length `dt` (s) of eq.
+    /// (3.1) with `u` held and the external force `f_e` (N, world) and moment `m_e` (N·m,
+    /// world) constant over the step; the quaternion re-normalised after it.
+    #[inline]
+    pub fn rk4_step(&self, s: &State, u: &Input, f_e: Vec3, m_e: Vec3, dt: f64) -> State {
+        let c = self;
+        let k1 = derivative(c, s, u, f_e, m_e);
+        let s2 = advance(s, &k1, 0.5 * dt);
+        let k2 = derivative(c, &s2, u, f_e, m_e);
+        let s3 = advance(s, &k2, 0.5 * dt);
+        let k3 = derivative(c, &s3, u, f_e, m_e);
+        let s4 = advance(s, &k3, dt);
+        let k4 = derivative(c, &s4, u, f_e, m_e);
+        let w = dt / 6.0;
+        let mut next = State {
+            position: s.position + (k1.dp + k2.dp * 2.0 + k3.dp * 2.0 + k4.dp) * w,
+            velocity: s.velocity + (k1.dv + k2.dv * 2.0 + k3.dv * 2.0 + k4.dv) * w,
+            attitude: s.attitude + (k1.dq + k2.dq * 2.0 + k3.dq * 2.0 + k4.dq) * w,
+            omega: s.omega + (k1.dw + k2.dw * 2.0 + k3.dw * 2.0 + k4.dw) * w,
+        };
+        next.attitude = next.attitude.normalize();
+        next
     }
 }
 
@@ -172,25 +199,10 @@ fn advance(s: &State, d: &Derivative, h: f64) -> State {
 
 /// One classic fourth-order Runge–Kutta step of length `dt` (s) of eq. (3.1) with the input
 /// `u` held (zero-order hold) and the external force `f_e` (N, world) and moment `m_e`
-/// (N·m, world) constant over the step. The quaternion is re-normalised after the step.
+/// (N·m, world) constant over the step. The quaternion is re-normalised after the step. For
+/// several steps of one vehicle, [`Coefficients::rk4_step`] takes the reciprocals once.
 pub fn rk4_step(p: &VehicleParams, s: &State, u: &Input, f_e: Vec3, m_e: Vec3, dt: f64) -> State {
-    let c = Coefficients::new(p);
-    let k1 = derivative(&c, s, u, f_e, m_e);
-    let s2 = advance(s, &k1, 0.5 * dt);
-    let k2 = derivative(&c, &s2, u, f_e, m_e);
-    let s3 = advance(s, &k2, 0.5 * dt);
-    let k3 = derivative(&c, &s3, u, f_e, m_e);
-    let s4 = advance(s, &k3, dt);
-    let k4 = derivative(&c, &s4, u, f_e, m_e);
-    let w = dt / 6.0;
-    let mut next = State {
-        position: s.position + (k1.dp + k2.dp * 2.0 + k3.dp * 2.0 + k4.dp) * w,
-        velocity: s.velocity + (k1.dv + k2.dv * 2.0 + k3.dv * 2.0 + k4.dv) * w,
-        attitude: s.attitude + (k1.dq + k2.dq * 2.0 + k3.dq * 2.0 + k4.dq) * w,
-        omega: s.omega + (k1.dw + k2.dw * 2.0 + k3.dw * 2.0 + k4.dw) * w,
-    };
-    next.attitude = next.attitude.normalize();
-    next
+    Coefficients::new(p).rk4_step(s, u, f_e, m_e, dt)
 }
 
 #[cfg(test)]
