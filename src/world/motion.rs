@@ -66,7 +66,19 @@ impl Motion {
     }
 
     /// Displacement `d(t)` (m) of the obstacle from its rest geometry at time `t` (s).
+    #[inline]
     pub fn displacement(&self, t: f64) -> Vec3 {
+        // The static case inline (the queries ask every obstacle every step), the others out
+        // of line.
+        match self {
+            Motion::Static => Vec3::ZERO,
+            _ => self.moving_displacement(t),
+        }
+    }
+
+    /// [`Motion::displacement`] of a motion (m).
+    #[inline(never)]
+    fn moving_displacement(&self, t: f64) -> Vec3 {
         match self {
             Motion::Static => Vec3::ZERO,
             Motion::Linear {
@@ -106,7 +118,17 @@ impl Motion {
     }
 
     /// Velocity `ḋ(t)` (m/s) of the obstacle at time `t` (s).
+    #[inline]
     pub fn velocity(&self, t: f64) -> Vec3 {
+        match self {
+            Motion::Static => Vec3::ZERO,
+            _ => self.moving_velocity(t),
+        }
+    }
+
+    /// [`Motion::velocity`] of a motion (m/s).
+    #[inline(never)]
+    fn moving_velocity(&self, t: f64) -> Vec3 {
         match self {
             Motion::Static => Vec3::ZERO,
             Motion::Linear {
