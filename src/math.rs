@@ -77,14 +77,20 @@ pub fn rpy_from_rotation(r: &Mat3) -> Vec3 {
 /// `rpy`, for `R = Rz(ψ) Ry(θ) Rx(φ)`. Near `θ = ±π/2` the map is singular; the cosine is
 /// bounded away from zero so the result stays finite.
 pub fn euler_rates(rpy: Vec3, omega: Vec3) -> Vec3 {
-    let (sphi, cphi) = rpy.x.sin_cos();
-    let ctheta = rpy.y.cos();
+    euler_rates_trig(&crate::control::attitude::AngleTrig::of(rpy), omega)
+}
+
+/// [`euler_rates`] with the sines and cosines of the roll and pitch given.
+#[inline]
+pub fn euler_rates_trig(trig: &crate::control::attitude::AngleTrig, omega: Vec3) -> Vec3 {
+    let (sphi, cphi) = (trig.sin_roll, trig.cos_roll);
+    let ctheta = trig.cos_pitch;
     let ctheta = if ctheta.abs() < 1e-6 {
         1e-6_f64.copysign(ctheta)
     } else {
         ctheta
     };
-    let ttheta = rpy.y.sin() / ctheta;
+    let ttheta = trig.sin_pitch / ctheta;
     let (p, q, r) = (omega.x, omega.y, omega.z);
     Vec3::new(
         p + sphi * ttheta * q + cphi * ttheta * r,

@@ -90,6 +90,15 @@ impl Agent {
         }
     }
 
+    /// Roll, pitch and yaw (rad) of `state` ([`State::rpy`]); the unfiltered agent keeps them
+    /// for its next command, which is at the same state.
+    pub fn rpy(&mut self, state: &State) -> Vec3 {
+        match self {
+            Agent::Plain(c) => c.rpy(state),
+            Agent::Filtered(_) => state.rpy(),
+        }
+    }
+
     /// The agent as a controller.
     pub fn controller(&mut self) -> &mut dyn Controller {
         match self {
@@ -328,7 +337,7 @@ impl Episode {
         let p = &self.prepared;
         let e = r.position - s.position;
         let g = p.reference.goal() - s.position;
-        let rpy = s.rpy();
+        let rpy = self.agent.rpy(s);
         let head = [s.position, e, s.velocity, r.velocity, rpy, s.omega, g];
         let range = p.scene.sim.sensing_range_m as f32;
         write_obs(

@@ -4,7 +4,7 @@
 
 use super::config::{AttitudeGains, ControlConfig};
 use super::{check_command, Command, ControlError};
-use crate::math::{euler_rates, wrap_angle, Vec3};
+use crate::math::{euler_rates_trig, wrap_angle, Vec3};
 use crate::vehicle::State;
 
 /// Thrust and desired attitude computed from a desired force.
@@ -30,13 +30,81 @@ pub struct AttitudeTarget {
 /// floored at `cfg.min_thrust`). `T` is floored at `cfg.min_thrust`; the asin arguments are
 /// clamped as well, so the commanded roll and pitch never exceed the bound.
 pub fn force_to_attitude(f_d: Vec3, rpy: Vec3, yaw_d: f64, cfg: &ControlConfig) -> AttitudeTarget {
-    let f_d = limit_tilt(f_d, cfg.max_tilt_deg, cfg.min_thrust);
-    let cos_tilt = (rpy.x.cos() * rpy.y.cos()).max(0.2);
+    let (s, c) = yaw_d.sin_cos();
+    force_to_attitude_with(
+        f_d,
+        &AngleTrig::of(rpy),
+        (yaw_d, s, c),
+        cfg,
+        &TiltLimits::new(cfg.max_tilt_deg),
+    )
+}
+
+/// Sines and cosines of the roll φ and pitch θ of an attitude, taken once for the attitude
+/// layer's thrust and Euler rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngleTrig {
+    /// sin φ.
+    pub sin_roll: f64,
+    /// cos φ.
+    pub cos_roll: f64,
+    /// sin θ.
+    pub sin_pitch: f64,
+    /// cos θ.
+    pub cos_pitch: f64,
+}
+
+impl AngleTrig {
+    /// The sines and cosines of `rpy`'s roll and pitch (rad).
+    #[inline]
+    pub fn of(rpy: Vec3) -> Self {
+        AngleTrig {
+            sin_roll: rpy.x.sin(),
+            cos_roll: rpy.x.cos(),
+            sin_pitch: rpy.y.sin(),
+            cos_pitch: rpy.y.cos(),
+        }
+    }
+}
+
+/// The sine and tangent of the largest tilt (`[control] max_tilt_deg`), taken once per
+/// controller instead of at every command (the same values).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TiltLimits {
+    /// sin of the largest tilt.
+    pub sin: f64,
+    /// tan of the largest tilt.
+    pub tan: f64,
+}
+
+impl TiltLimits {
+    /// The limits of a largest tilt of `max_tilt_deg` (degrees).
+    pub fn new(max_tilt_deg: f64) -> Self {
+        let a = max_tilt_deg.to_radians();
+        TiltLimits {
+            sin: a.sin(),
+            tan: a.tan(),
+        }
+    }
+}
+
+/// [`force_to_attitude`] with the roll and pitch's sines and cosines `trig`, the desired yaw
+/// as `(ψ_d, sin ψ_d, cos ψ_d)` (rad) and the tilt `limits` given (`limits` must be those of
+/// `cfg.max_tilt_deg`): the same result, bit for bit.
+#[inline]
+pub fn force_to_attitude_with(
+    f_d: Vec3,
+    trig: &AngleTrig,
+    (yaw_d, s, c): (f64, f64, f64),
+    cfg: &ControlConfig,
+    limits: &TiltLimits,
+) -> AttitudeTarget {
+    let f_d = limit_tilt_tan(f_d, limits.tan, cfg.min_thrust);
+    let cos_tilt = (trig.cos_roll * trig.cos_pitch).max(0.2);
     let thrust = (f_d.z / cos_tilt).max(cfg.min_thrust);
     let tx = f_d.x / thrust;
     let ty = f_d.y / thrust;
-    let (s, c) = yaw_d.sin_cos();
-    let lim = cfg.max_tilt_deg.to_radians().sin();
+    let lim = limits.sin;
     let roll = (tx * s - ty * c).clamp(-lim, lim).asin();
     let pitch = ((tx * c + ty * s) / roll.cos()).clamp(-lim, lim).asin();
     AttitudeTarget {
@@ -76,7 +144,19 @@ pub fn attitude_pd(
     rpy: Vec3,
     gains: &AttitudeGains,
 ) -> Vec3 {
-    let rates = euler_rates(rpy, state.omega);
+    attitude_pd_with(target, state, rpy, &AngleTrig::of(rpy), gains)
+}
+
+/// [`attitude_pd`] with the roll and pitch's sines and cosines `trig` (those of `rpy`) given.
+#[inline]
+pub fn attitude_pd_with(
+    target: &AttitudeTarget,
+    state: &State,
+    rpy: Vec3,
+    trig: &AngleTrig,
+    gains: &AttitudeGains,
+) -> Vec3 {
+    let rates = euler_rates_trig(trig, state.omega);
     let e = Vec3::new(
         target.roll - rpy.x,
         target.pitch - rpy.y,
@@ -97,9 +177,34 @@ pub fn command_from_force(
     yaw_d: f64,
     cfg: &ControlConfig,
 ) -> Result<Command, ControlError> {
-    let rpy = state.rpy();
-    let target = force_to_attitude(f_d, rpy, yaw_d, cfg);
-    let torque = attitude_pd(&target, state, rpy, &cfg.attitude);
+    let (s, c) = yaw_d.sin_cos();
+    command_from_force_with(
+        f_d,
+        f_r,
+        state,
+        state.rpy(),
+        (yaw_d, s, c),
+        cfg,
+        &TiltLimits::new(cfg.max_tilt_deg),
+    )
+}
+
+/// [`command_from_force`] with the state's roll, pitch and yaw `rpy` (rad), the desired yaw as
+/// `(ψ_d, sin ψ_d, cos ψ_d)` and the tilt `limits` of `cfg.max_tilt_deg` given (for callers
+/// that keep them): the same command, bit for bit.
+#[inline]
+pub fn command_from_force_with(
+    f_d: Vec3,
+    f_r: Vec3,
+    state: &State,
+    rpy: Vec3,
+    yaw: (f64, f64, f64),
+    cfg: &ControlConfig,
+    limits: &TiltLimits,
+) -> Result<Command, ControlError> {
+    let trig = AngleTrig::of(rpy);
+    let target = force_to_attitude_with(f_d, &trig, yaw, cfg, limits);
+    let torque = attitude_pd_with(&target, state, rpy, &trig, &cfg.attitude);
     check_command(Command {
         thrust: target.thrust,
         torque,
