@@ -147,6 +147,58 @@ pub fn ground_clearance(s: &State, half: Vec3) -> f64 {
     s.position.z - reach
 }
 
+/// The physics substeps of one control step: RK4 with the command held, the ground as a floor.
+struct Substeps {
+    coefficients: Coefficients,
+    u: Input,
+    half: Vec3,
+    n: usize,
+    dt: f64,
+    t: f64,
+}
+
+impl Substeps {
+    /// The state after the substeps from `s`, and whether the ground carried the vehicle in
+    /// them. On x86-64 with AVX the same code is compiled for AVX's three-operand instructions
+    /// (fewer register copies; no fused multiply-add, so the same bits), chosen at run time.
+    fn run(&self, s: State, forces: &mut ForceLoop) -> (State, bool) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (just checked).
+            return unsafe { self.run_avx(s, forces) };
+        }
+        self.run_any(s, forces)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn run_avx(&self, s: State, forces: &mut ForceLoop) -> (State, bool) {
+        self.run_any(s, forces)
+    }
+
+    #[inline(always)]
+    fn run_any(&self, mut s: State, forces: &mut ForceLoop) -> (State, bool) {
+        let mut supported = false;
+        for j in 0..self.n {
+            let tp = self.t + j as f64 * self.dt;
+            let f = forces.physics(tp);
+            s = self
+                .coefficients
+                .rk4_step_inline(&s, &self.u, f, Vec3::ZERO, self.dt);
+            // The ground z = 0 is a floor: the body cannot sink into it.
+            let c = ground_clearance(&s, self.half);
+            if c < 0.0 {
+                s.position.z -= c;
+                if s.velocity.z < 0.0 {
+                    s.velocity.z = 0.0;
+                }
+                supported = true;
+            }
+        }
+        (s, supported)
+    }
+}
+
 /// The closed loop of one vehicle, stepped by its caller (see the module documentation).
 ///
 /// # Example
@@ -573,23 +625,15 @@ impl Stepper {
             self.running = false;
             return false;
         }
-        let mut s = state;
-        let mut supported = false;
-        let coefficients = Coefficients::new(vehicle);
-        for j in 0..self.n_sub {
-            let tp = t + j as f64 * self.dt_p;
-            let f = self.forces.physics(tp);
-            s = coefficients.rk4_step(&s, &u, f, Vec3::ZERO, self.dt_p);
-            // The ground z = 0 is a floor: the body cannot sink into it.
-            let c = ground_clearance(&s, self.half);
-            if c < 0.0 {
-                s.position.z -= c;
-                if s.velocity.z < 0.0 {
-                    s.velocity.z = 0.0;
-                }
-                supported = true;
-            }
-        }
+        let substeps = Substeps {
+            coefficients: Coefficients::new(vehicle),
+            u,
+            half: self.half,
+            n: self.n_sub,
+            dt: self.dt_p,
+            t,
+        };
+        let (s, supported) = substeps.run(state, &mut self.forces);
         self.forces.observe(&state, &s, u.thrust, dt_c, supported);
         self.state = s;
         self.acc.add_steps(self.n_sub);

@@ -133,6 +133,20 @@ impl Coefficients {
     /// world) constant over the step; the quaternion re-normalised after it.
     #[inline]
     pub fn rk4_step(&self, s: &State, u: &Input, f_e: Vec3, m_e: Vec3, dt: f64) -> State {
+        self.rk4_step_inline(s, u, f_e, m_e, dt)
+    }
+
+    /// [`Coefficients::rk4_step`], always inlined (into the closed loop's substeps, compiled
+    /// for the CPU's instructions there).
+    #[inline(always)]
+    pub(crate) fn rk4_step_inline(
+        &self,
+        s: &State,
+        u: &Input,
+        f_e: Vec3,
+        m_e: Vec3,
+        dt: f64,
+    ) -> State {
         let c = self;
         let k1 = derivative(c, s, u, f_e, m_e);
         let s2 = advance(s, &k1, 0.5 * dt);
