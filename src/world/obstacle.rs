@@ -101,6 +101,12 @@ impl Obstacle {
         self.parts[j].signed_distance_rotated(p, offset, self.cache[j].cos_sin)
     }
 
+    /// [`Obstacle::part_distance`], always inlined (into the closed loop's query).
+    #[inline(always)]
+    pub(super) fn part_distance_inline(&self, j: usize, p: Vec3, offset: Vec3) -> SignedDistance {
+        self.parts[j].signed_distance_inline(p, offset, self.cache[j].cos_sin)
+    }
+
     /// Centre of the enclosing sphere at time `t` (s), m.
     pub fn bound_center(&self, t: f64) -> Vec3 {
         self.bound_center + self.motion.displacement(t)

@@ -140,6 +140,39 @@ impl World {
         sensed: &mut Vec<SensedObstacle>,
         scratch: &mut QueryScratch,
     ) -> BodyDistance {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (just checked).
+            return unsafe { self.query_avx(body, range, exact_below, sensed, scratch) };
+        }
+        self.query_any(body, range, exact_below, sensed, scratch)
+    }
+
+    /// [`World::query_exact_below`] compiled for AVX's three-operand instructions (no fused
+    /// multiply-add: the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn query_avx(
+        &self,
+        body: &BodyPose,
+        range: f64,
+        exact_below: f64,
+        sensed: &mut Vec<SensedObstacle>,
+        scratch: &mut QueryScratch,
+    ) -> BodyDistance {
+        self.query_any(body, range, exact_below, sensed, scratch)
+    }
+
+    /// The body of [`World::query_exact_below`], inlined into its variants.
+    #[inline(always)]
+    fn query_any(
+        &self,
+        body: &BodyPose,
+        range: f64,
+        exact_below: f64,
+        sensed: &mut Vec<SensedObstacle>,
+        scratch: &mut QueryScratch,
+    ) -> BodyDistance {
         let BodyPose {
             position: pos,
             attitude: rot,
@@ -215,6 +248,7 @@ impl World {
     /// obstacle within `range`, m) and `scratch` (per primitive: centre distance minus
     /// `body_radius`, obstacle, part), skipping primitives whose bounding sphere or box is
     /// farther than `prune` (m) from `pos`; returns the smallest centre distance found (m).
+    #[inline(always)]
     fn centre_pass(
         &self,
         pass: &CentrePass,
@@ -256,7 +290,7 @@ impl World {
                         continue;
                     }
                 }
-                let d = ob.part_distance(j, pos, offset);
+                let d = ob.part_distance_inline(j, pos, offset);
                 if d.distance < nearest.distance {
                     nearest = d;
                 }

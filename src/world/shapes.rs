@@ -125,6 +125,17 @@ impl Primitive {
         &self,
         p: Vec3,
         offset: Vec3,
+        cos_sin: (f64, f64),
+    ) -> SignedDistance {
+        self.signed_distance_inline(p, offset, cos_sin)
+    }
+
+    /// [`Primitive::signed_distance_rotated`], always inlined (into the closed loop's query).
+    #[inline(always)]
+    pub(crate) fn signed_distance_inline(
+        &self,
+        p: Vec3,
+        offset: Vec3,
         (c, s): (f64, f64),
     ) -> SignedDistance {
         match *self {
