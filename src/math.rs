@@ -73,16 +73,43 @@ pub fn rpy_from_rotation(r: &Mat3) -> Vec3 {
     Vec3::new(roll, pitch, yaw)
 }
 
+/// Sines and cosines of the roll φ and pitch θ of an attitude, taken once for the attitude
+/// layer's thrust and Euler rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngleTrig {
+    /// sin φ.
+    pub sin_roll: f64,
+    /// cos φ.
+    pub cos_roll: f64,
+    /// sin θ.
+    pub sin_pitch: f64,
+    /// cos θ.
+    pub cos_pitch: f64,
+}
+
+impl AngleTrig {
+    /// The sines and cosines of `rpy`'s roll and pitch (rad).
+    #[inline]
+    pub fn of(rpy: Vec3) -> Self {
+        AngleTrig {
+            sin_roll: rpy.x.sin(),
+            cos_roll: rpy.x.cos(),
+            sin_pitch: rpy.y.sin(),
+            cos_pitch: rpy.y.cos(),
+        }
+    }
+}
+
 /// Euler-angle rates `[φ̇, θ̇, ψ̇]` (rad/s) from body angular velocity `ω` (rad/s) at attitude
 /// `rpy`, for `R = Rz(ψ) Ry(θ) Rx(φ)`. Near `θ = ±π/2` the map is singular; the cosine is
 /// bounded away from zero so the result stays finite.
 pub fn euler_rates(rpy: Vec3, omega: Vec3) -> Vec3 {
-    euler_rates_trig(&crate::control::attitude::AngleTrig::of(rpy), omega)
+    euler_rates_trig(&AngleTrig::of(rpy), omega)
 }
 
 /// [`euler_rates`] with the sines and cosines of the roll and pitch given.
 #[inline]
-pub fn euler_rates_trig(trig: &crate::control::attitude::AngleTrig, omega: Vec3) -> Vec3 {
+pub fn euler_rates_trig(trig: &AngleTrig, omega: Vec3) -> Vec3 {
     let (sphi, cphi) = (trig.sin_roll, trig.cos_roll);
     let ctheta = trig.cos_pitch;
     let ctheta = if ctheta.abs() < 1e-6 {

@@ -4,7 +4,7 @@
 
 use super::config::{AttitudeGains, ControlConfig};
 use super::{check_command, Command, ControlError};
-use crate::math::{euler_rates_trig, wrap_angle, Vec3};
+use crate::math::{euler_rates_trig, wrap_angle, AngleTrig, Vec3};
 use crate::vehicle::State;
 
 /// Thrust and desired attitude computed from a desired force.
@@ -38,33 +38,6 @@ pub fn force_to_attitude(f_d: Vec3, rpy: Vec3, yaw_d: f64, cfg: &ControlConfig) 
         cfg,
         &TiltLimits::new(cfg.max_tilt_deg),
     )
-}
-
-/// Sines and cosines of the roll φ and pitch θ of an attitude, taken once for the attitude
-/// layer's thrust and Euler rates.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AngleTrig {
-    /// sin φ.
-    pub sin_roll: f64,
-    /// cos φ.
-    pub cos_roll: f64,
-    /// sin θ.
-    pub sin_pitch: f64,
-    /// cos θ.
-    pub cos_pitch: f64,
-}
-
-impl AngleTrig {
-    /// The sines and cosines of `rpy`'s roll and pitch (rad).
-    #[inline]
-    pub fn of(rpy: Vec3) -> Self {
-        AngleTrig {
-            sin_roll: rpy.x.sin(),
-            cos_roll: rpy.x.cos(),
-            sin_pitch: rpy.y.sin(),
-            cos_pitch: rpy.y.cos(),
-        }
-    }
 }
 
 /// The sine and tangent of the largest tilt (`[control] max_tilt_deg`), taken once per
