@@ -102,3 +102,99 @@ fn generate_run_and_campaign_write_what_they_say() {
     assert!(String::from_utf8_lossy(&b.stderr).contains("swap.n=0"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_campaign_takes_scene_overrides_and_names_a_bad_one() {
+    let dir = tmp("set");
+    // GIVEN a small swap campaign with a fleet field set for every scene, on chosen scenes
+    let k = quadnav(&[
+        "swarm",
+        "campaign",
+        "--family",
+        "swap",
+        "--param",
+        "swap.n=3",
+        "--count",
+        "4",
+        "--scenes",
+        "1,3",
+        "--controllers",
+        "vrf+cbf",
+        "--set",
+        "fleet.responsibility=1",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(k.status.success(), "{}", String::from_utf8_lossy(&k.stderr));
+    // THEN it flies those scenes and records the override with the statistics
+    let rows = std::fs::read_to_string(dir.join("fleets.csv")).unwrap();
+    let idx: Vec<&str> = rows
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(idx, ["1", "3"]);
+    let stats: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("swarm.json")).unwrap()).unwrap();
+    assert_eq!(stats["overrides"][0], "fleet.responsibility=1");
+    assert_eq!(stats["controllers"][0]["scenes"], 2);
+    // AND the override changes the flights: the same scenes with the default share differ
+    let base = tmp("set-base");
+    let b = quadnav(&[
+        "swarm",
+        "campaign",
+        "--family",
+        "swap",
+        "--param",
+        "swap.n=3",
+        "--count",
+        "4",
+        "--scenes",
+        "1,3",
+        "--controllers",
+        "vrf+cbf",
+        "--out",
+        base.to_str().unwrap(),
+    ]);
+    assert!(b.status.success());
+    assert_ne!(
+        std::fs::read_to_string(base.join("fleets.csv")).unwrap(),
+        rows
+    );
+    // AND a bad override, or a scene index beyond the count, is refused before anything flies,
+    // naming the field and what is allowed
+    for (args, want) in [
+        (
+            vec!["--set", "fleet.responsibility=2"],
+            vec!["fleet.responsibility", "(0, 1]"],
+        ),
+        (vec!["--set", "fleet.wings=2"], vec!["fleet"]),
+        (vec!["--scenes", "4"], vec!["--scenes 4", "--count 4"]),
+    ] {
+        let out = tmp("set-bad");
+        let mut a = vec![
+            "swarm",
+            "campaign",
+            "--family",
+            "swap",
+            "--param",
+            "swap.n=3",
+            "--count",
+            "4",
+            "--controllers",
+            "vrf+cbf",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend(args.iter().copied());
+        let e = quadnav(&a);
+        let text = String::from_utf8_lossy(&e.stderr);
+        assert!(!e.status.success(), "{args:?}");
+        for w in want {
+            assert!(text.contains(w), "{args:?}: {text}");
+        }
+        assert!(!out.join("fleets.csv").exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&base);
+}

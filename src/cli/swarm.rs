@@ -4,7 +4,7 @@
 use super::error::CliError;
 use clap::{Args, Subcommand};
 use quadnav::sim::FlightOptions;
-use quadnav::swarm::campaign::{run as run_campaign, SwarmDefinition};
+use quadnav::swarm::campaign::{run_scenes, SwarmDefinition};
 use quadnav::swarm::families::{generate, Params, SwarmFamily};
 use quadnav::swarm::{self, output::write_fleet};
 use std::path::PathBuf;
@@ -80,6 +80,14 @@ pub struct CampaignArgs {
     /// Campaign seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Scene field overrides KEY=VALUE for every scene (`fleet.responsibility=1`,
+    /// `control.cbf.k0=2`), as `quadnav swarm run --set`; recorded in swarm.json.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Fly only these scene indices (comma-separated, each below --count), e.g. the scenes of
+    /// an earlier campaign that had contacts; the statistics are over them.
+    #[arg(long, value_delimiter = ',', value_name = "I,J,...")]
+    pub scenes: Vec<u64>,
     /// Output folder (fleets.csv, swarm.json, run.json).
     #[arg(long)]
     pub out: PathBuf,
@@ -180,14 +188,27 @@ pub fn run(action: &Action, quiet: bool) -> Result<(), CliError> {
         }
         Action::Campaign(a) => {
             let def = SwarmDefinition::new(&a.family, &a.params, a.count, &a.controllers, a.seed)
+                .and_then(|d| d.with_overrides(&a.set))
                 .map_err(err)?;
-            let r = run_campaign(&def, None, Some(&a.out)).map_err(err)?;
+            if let Some(bad) = a.scenes.iter().find(|&&i| i >= a.count) {
+                return Err(CliError::Swarm(format!(
+                    "--scenes {bad}: a scene index must be below --count {}",
+                    a.count
+                )));
+            }
+            let scenes: Vec<u64> = if a.scenes.is_empty() {
+                (0..a.count).collect()
+            } else {
+                a.scenes.clone()
+            };
+            let r = run_scenes(&def, &scenes, Some(&a.out)).map_err(err)?;
             if !quiet {
                 for c in &r.summary.controllers {
                     println!(
                         "{}: {} scenes, no vehicle contact {:.1} % [{:.1}, {:.1}], no obstacle \
                          contact {:.1} %, all at goal {:.1} % [{:.1}, {:.1}], deadlocks {} \
-                         ({} resolved, {} at the end), vehicle contacts {}",
+                         ({} resolved, {} at the end), vehicle contacts {}, ground contacts {}, \
+                         infeasible steps {}",
                         c.controller,
                         c.scenes,
                         100.0 * c.no_vehicle_contact.rate,
@@ -200,7 +221,9 @@ pub fn run(action: &Action, quiet: bool) -> Result<(), CliError> {
                         c.deadlocks,
                         c.deadlocks_resolved.k,
                         c.deadlocked_at_end,
-                        c.vehicle_contacts
+                        c.vehicle_contacts,
+                        c.ground_contacts,
+                        c.filter_infeasible_steps
                     );
                 }
                 eprintln!(

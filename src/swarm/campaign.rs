@@ -11,7 +11,7 @@
 //! only what the definition determines (the same bytes whatever the threads); `run.json`
 //! holds the wall-clock figures.
 
-use super::families::{generate, FamilyError, Params, SwarmFamily};
+use super::families::{generate_with, FamilyError, Params, SwarmFamily};
 use super::prepare;
 use crate::campaign::stats::{clopper_pearson, quantile};
 use crate::control::ControllerSpec;
@@ -33,6 +33,9 @@ pub struct SwarmDefinition {
     pub controllers: Vec<ControllerSpec>,
     /// Campaign seed S.
     pub seed: u64,
+    /// Scene field overrides `KEY=VALUE` applied to every generated scene
+    /// ([`generate_with`]; `fleet.responsibility=1`, `control.cbf.k0=2`).
+    pub overrides: Vec<String>,
 }
 
 /// One row of `fleets.csv`: one scene flown by one controller.
@@ -184,6 +187,9 @@ pub struct ControllerStats {
     pub deadlocked_at_end: u64,
     /// Vehicles diverged, summed.
     pub diverged: u64,
+    /// Control steps whose filter QP was infeasible (the fallback's trigger), summed over the
+    /// vehicles and scenes.
+    pub filter_infeasible_steps: u64,
     /// Time to complete (s) over the scenes where every vehicle reached its goal: median, 5 %
     /// and 95 % quantiles.
     pub time_to_complete_s: Option<[f64; 3]>,
@@ -204,6 +210,8 @@ pub struct SwarmSummary {
     pub count: u64,
     /// Campaign seed.
     pub seed: u64,
+    /// Scene field overrides applied to every scene (`--set`), in the order given.
+    pub overrides: Vec<String>,
     /// Per controller, in the definition's order.
     pub controllers: Vec<ControllerStats>,
 }
@@ -244,7 +252,7 @@ fn run_scene(def: &SwarmDefinition, i: u64) -> Result<(Vec<FleetRow>, u64), Swar
         .controllers
         .first()
         .map_or("vrf+cbf".into(), |c| c.to_string());
-    let scene = generate(&def.params, seed, &first)?;
+    let scene = generate_with(&def.params, seed, &first, &def.overrides)?;
     let n = scene.vehicles.len();
     let name = scene.scene.name.clone();
     let prepared = prepare(scene).ok();
@@ -285,12 +293,28 @@ pub fn run(
     range: Option<(u64, u64)>,
     out: Option<&Path>,
 ) -> Result<SwarmRun, SwarmError> {
-    let t0 = Instant::now();
     let (lo, hi) = range.unwrap_or((0, def.count));
-    let results: Vec<Result<(Vec<FleetRow>, u64), SwarmError>> = (lo..hi)
-        .into_par_iter()
-        .map(|i| run_scene(def, i))
-        .collect();
+    let scenes: Vec<u64> = (lo..hi).collect();
+    run_scenes(def, &scenes, out)
+}
+
+/// [`run`] over the scenes of index `scenes` only (in that order; e.g. to fly again the scenes
+/// of a campaign that had contacts, with other settings). The statistics are over those scenes.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_scenes(
+    def: &SwarmDefinition,
+    scenes: &[u64],
+    out: Option<&Path>,
+) -> Result<SwarmRun, SwarmError> {
+    let t0 = Instant::now();
+    let (lo, hi) = (
+        scenes.iter().copied().min().unwrap_or(0),
+        scenes.iter().copied().max().map_or(0, |m| m + 1),
+    );
+    let results: Vec<Result<(Vec<FleetRow>, u64), SwarmError>> =
+        scenes.par_iter().map(|&i| run_scene(def, i)).collect();
     let mut rows = Vec::new();
     let mut vehicle_steps = 0;
     for r in results {
@@ -374,6 +398,7 @@ pub fn summarize(def: &SwarmDefinition, rows: &[FleetRow]) -> SwarmSummary {
                 deadlocks,
                 deadlocked_at_end: total(&|s| s.deadlocked_at_end),
                 diverged: total(&|s| s.diverged),
+                filter_infeasible_steps: total(&|s| s.filter_infeasible_steps),
                 time_to_complete_s: (!times.is_empty())
                     .then(|| [0.5, 0.05, 0.95].map(|q| quantile(&times, q).unwrap_or(f64::NAN))),
                 min_separation_m: flown
@@ -389,13 +414,14 @@ pub fn summarize(def: &SwarmDefinition, rows: &[FleetRow]) -> SwarmSummary {
         params: def.params.items(),
         count: def.count,
         seed: def.seed,
+        overrides: def.overrides.clone(),
         controllers,
     }
 }
 
 impl SwarmDefinition {
     /// A definition from the command line's pieces: family name, `FAMILY.PARAM=VALUE` items,
-    /// count, controller names, seed.
+    /// count, controller names, seed (no scene overrides: [`SwarmDefinition::with_overrides`]).
     ///
     /// # Errors
     /// [`FamilyError`] for an unknown family, parameter or controller name.
@@ -422,6 +448,21 @@ impl SwarmDefinition {
             count,
             controllers,
             seed,
+            overrides: Vec::new(),
         })
+    }
+
+    /// The definition with scene field overrides `KEY=VALUE` for every scene (`--set`),
+    /// checked on the campaign's first scene, so that a bad one is refused before anything
+    /// flies.
+    ///
+    /// # Errors
+    /// [`FamilyError::Scene`] naming the override and the field, with what is allowed.
+    pub fn with_overrides(mut self, overrides: &[String]) -> Result<Self, FamilyError> {
+        self.overrides = overrides.to_vec();
+        if !overrides.is_empty() {
+            generate_with(&self.params, sub_seed(self.seed, 0), "vrf+cbf", overrides)?;
+        }
+        Ok(self)
     }
 }

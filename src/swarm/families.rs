@@ -300,6 +300,22 @@ struct Route {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn generate(params: &Params, seed: u64, controller: &str) -> Result<FleetScene, FamilyError> {
+    generate_with(params, seed, controller, &[])
+}
+
+/// [`generate`] with scene field overrides `KEY=VALUE` applied to the generated scene before it
+/// is validated, as `quadnav swarm run --set` applies them to a file (`fleet.pair_margin_m=0.1`,
+/// `control.cbf.k0=2`, `vehicle.3.mass=0.6`).
+///
+/// # Errors
+/// As [`generate`]; an override that is malformed, names no field or gives a value out of
+/// range is [`FamilyError::Scene`], naming the override and the field.
+pub fn generate_with(
+    params: &Params,
+    seed: u64,
+    controller: &str,
+    overrides: &[String],
+) -> Result<FleetScene, FamilyError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let g = |name: &str| params.get(name);
     let n = g("n").round() as usize;
@@ -474,6 +490,7 @@ pub fn generate(params: &Params, seed: u64, controller: &str) -> Result<FleetSce
         })
         .collect();
     table.insert("vehicle".into(), toml::Value::Array(entries));
+    crate::scene::apply_overrides(&mut table, overrides)?;
     let source = format!("generated {} seed {seed}", params.family.name());
     Ok(from_table(table, &source)?)
 }
