@@ -3,7 +3,7 @@
 
 use quadnav::experiment::prepare;
 use quadnav::sim::FlightOptions;
-use quadnav::swarm::families::{generate, Params, SwarmFamily};
+use quadnav::swarm::families::{generate, generate_with, Params, SwarmFamily};
 use quadnav::swarm::{self, scene};
 
 fn pair(controller: &str, gap: f64) -> String {
@@ -256,6 +256,15 @@ fn bad_fleet_files_name_the_field_and_what_is_allowed() {
             assert!(e.contains(field) && e.contains("(0, 1e4)"), "{e}");
         }
     }
+    for bad in ["-0.1", "11", "nan"] {
+        let e = err(&base, &[&format!("fleet.pair_margin_m={bad}")]);
+        assert!(
+            e.contains("fleet.pair_margin_m") && e.contains("[0, 10]"),
+            "{e}"
+        );
+    }
+    let e = err(&base, &["fleet.pair_rows_yield_first=2"]);
+    assert!(e.contains("fleet.pair_rows_yield_first"), "{e}");
     let e = err(&base, &["fleet.pair_barrier=quadratic"]);
     assert!(
         e.contains("pair_barrier") && e.contains("braking") && e.contains("exponential"),
@@ -273,4 +282,39 @@ fn bad_fleet_files_name_the_field_and_what_is_allowed() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("swap.n=1") && e.contains("[2, 1024]"), "{e}");
+}
+
+#[test]
+fn crowded_swaps_of_64_that_touched_with_the_bare_pair_rows_are_clean_with_the_margin_and_yielding()
+{
+    // GIVEN two swaps of 64 of the campaign of seed 1 (scenes 101 and 90) that, with the pair
+    // rows as they were (no pair margin, every row relaxed alike when the QP has no solution),
+    // had a vehicle contact 39 mm deep and 5 ground contacts
+    let p = Params::parse(SwarmFamily::Swap, &["swap.n=64".into()]).unwrap();
+    let fly = |scene: u64, o: &[&str]| {
+        let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+        let seed = quadnav::generate::sub_seed(1, scene);
+        let f = generate_with(&p, seed, "vrf+cbf", &o).unwrap();
+        swarm::prepare(f)
+            .unwrap()
+            .fly(&FlightOptions::summary_only())
+            .summary
+    };
+    let bare = ["fleet.pair_margin_m=0", "fleet.pair_rows_yield_first=false"];
+    let before = fly(101, &bare);
+    assert!(before.vehicle_contacts > 0, "{before:?}");
+    let before = fly(90, &bare);
+    assert!(before.ground_contacts > 0, "{before:?}");
+    // WHEN flown with the defaults (a 0.1 m pair margin, the pair rows yielding first)
+    // THEN neither has any contact, and every vehicle ends at its goal
+    for scene in [101, 90] {
+        let s = fly(scene, &[]);
+        assert_eq!(
+            s.vehicle_contacts + s.ground_contacts + s.obstacle_contacts,
+            0,
+            "scene {scene}: {s:?}"
+        );
+        assert_eq!(s.reached_goal, 64, "scene {scene}: {s:?}");
+        assert!(s.min_separation_m > 0.0, "scene {scene}: {s:?}");
+    }
 }

@@ -168,6 +168,10 @@ fn a_campaign_takes_scene_overrides_and_names_a_bad_one() {
             vec!["--set", "fleet.responsibility=2"],
             vec!["fleet.responsibility", "(0, 1]"],
         ),
+        (
+            vec!["--set", "fleet.pair_margin_m=-1"],
+            vec!["fleet.pair_margin_m", "[0, 10]"],
+        ),
         (vec!["--set", "fleet.wings=2"], vec!["fleet"]),
         (vec!["--scenes", "4"], vec!["--scenes 4", "--count 4"]),
     ] {

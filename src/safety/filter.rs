@@ -30,7 +30,7 @@
 //!   differential flatness", ICRA 2017 (arXiv 1702.01075): each vehicle
 //!   enforces `n_ijᵀ a ≥ s B_ij` with its share s ([`SensedPrimitive::share`], ½ by default),
 //!   so that the two rows add up to the pair's (n_ji = −n_ij) without any exchange of commands;
-//! - by default (`[fleet] pair_barrier = "braking"`, [`PairRow::Braking`]) the pair's barrier is
+//! - by default (`[fleet] pair_barrier = "braking"`, [`PairLaw::Braking`]) the pair's barrier is
 //!   not `b_ij` under the exponential law but a braking barrier after theirs, which counts on
 //!   each vehicle braking at α: `h_ij = φ(b_ij) + ḃ_ij` with `φ(b) = √(2 A b − A²/λ²)` (A = 2α,
 //!   the pair's braking), joined below `b = A/λ²` by `λ b` (an exponential approach at λ near
@@ -48,11 +48,16 @@
 //!
 //! When the rows and the polytope have no common point the filter says so and falls back to
 //! the slack QP `min ‖a − a_nom‖² + w σ²` with every barrier row relaxed by σ ≥ 0 (m/s²), which
-//! is always feasible; the slack is reported. If even that fails (non-finite data), it brakes:
+//! is always feasible; the slack is reported. A fleet's pair rows can yield first
+//! ([`PairRow::yield_first`], `[fleet] pair_rows_yield_first`): then only they are relaxed,
+//! the obstacle and ground rows kept hard, as long as that has a solution (each pair row has
+//! the other vehicle's half behind it; an obstacle or the ground has none). A pair row may also
+//! keep an extra clearance ([`PairRow::margin_m`]), so that what a fallback gives up comes out
+//! of that margin first. If even that fails (non-finite data), it brakes:
 //! `a = −k1 ṙ` clipped into the actuation set.
 
 use super::qp::{project, QpError, Row};
-use super::sensing::{PairRow, SensedPrimitive};
+use super::sensing::{PairLaw, PairRow, SensedPrimitive};
 use crate::math::{Vec3, GRAVITY};
 use serde::{Deserialize, Serialize};
 
@@ -253,6 +258,9 @@ pub struct SafetyFilter {
     polytope: Vec<Row<3>>,
     /// Barrier rows of the current step (reused).
     barrier: Vec<Row<3>>,
+    /// Which rows of `barrier` are shared pair rows whose pair yields first in the fallback
+    /// ([`PairRow::yield_first`]).
+    yielding: Vec<bool>,
     /// All rows of the current QP (reused).
     rows: Vec<Row<3>>,
     /// Robust margin δ (m/s²) on the external acceleration: every row holds for any
@@ -340,6 +348,7 @@ impl SafetyFilter {
             ground_tilt: Vec::with_capacity(n),
             polytope,
             barrier: Vec::with_capacity(cfg.max_constraints + 1),
+            yielding: Vec::with_capacity(cfg.max_constraints + 1),
             rows: Vec::with_capacity(cfg.max_constraints + n + 3),
             external_margin: 0.0,
         }
@@ -384,6 +393,7 @@ impl SafetyFilter {
         let (k0, k1) = (self.cfg.k0, self.cfg.k1);
         let accel_bound = self.cfg.max_obstacle_accel_mps2;
         self.barrier.clear();
+        self.yielding.clear();
         let mut min_b = f64::INFINITY;
         let mut min_ground = f64::INFINITY;
         let reach = self.body_radius + self.cfg.safety_distance_m;
@@ -395,8 +405,13 @@ impl SafetyFilter {
             let b_dot = p.gradient.dot(rel);
             let curvature = rel.dot(p.hessian * rel);
             min_b = min_b.min(b);
-            let mut bound = match p.pair {
-                Some(PairRow::Braking {
+            // A pair's row keeps its extra clearance: its barrier is b − margin.
+            let (law, b) = match p.pair {
+                Some(PairRow { law, margin_m, .. }) => (Some(law), b - margin_m),
+                None => (None, b),
+            };
+            let mut bound = match law {
+                Some(PairLaw::Braking {
                     accel_mps2,
                     approach_rate_per_s,
                     rate_per_s,
@@ -410,7 +425,7 @@ impl SafetyFilter {
                     p.gradient.dot(p.acceleration - ext)
                         + p.share * (-curvature - slope * b_dot - rate_per_s * h)
                 }
-                Some(PairRow::Exponential) if p.share != 1.0 => {
+                Some(PairLaw::Exponential) if p.share != 1.0 => {
                     // A pair's row, shared: this vehicle takes `share` of what the pair needs.
                     p.gradient.dot(p.acceleration - ext)
                         + p.share * (-curvature - k1 * b_dot - k0 * b)
@@ -437,6 +452,7 @@ impl SafetyFilter {
                 normal: arr(p.gradient),
                 bound,
             });
+            self.yielding.push(p.pair.is_some_and(|r| r.yield_first));
         }
         self.ground_tilt.clear();
         if self.cfg.ground {
@@ -473,6 +489,7 @@ impl SafetyFilter {
                 normal: [0.0, 0.0, 1.0],
                 bound,
             });
+            self.yielding.push(false);
         }
         (min_b, min_ground)
     }
@@ -520,7 +537,14 @@ impl SafetyFilter {
             Err(QpError::NonFinite) => {}
         }
         report.fallback = true;
-        match self.slack_qp(a_nom) {
+        // Pair rows that yield first take the slack alone while the other rows (the world's
+        // obstacles, the ground) and the polytope have a common point; else every row does.
+        let first = if self.yielding.iter().any(|&y| y) {
+            self.slack_qp(a_nom, true)
+        } else {
+            None
+        };
+        match first.or_else(|| self.slack_qp(a_nom, false)) {
             Some((a, slack)) => {
                 report.slack = slack;
                 (a, report)
@@ -536,15 +560,17 @@ impl SafetyFilter {
     }
 
     /// The fallback: `min ‖a − a_nom‖² + w σ²` s.t. barrier rows relaxed by σ ≥ 0 and the
-    /// polytope, solved as a projection in `(a, √w σ)`. Returns `(a, σ)`.
-    fn slack_qp(&self, a_nom: Vec3) -> Option<(Vec3, f64)> {
+    /// polytope, solved as a projection in `(a, √w σ)`. Returns `(a, σ)`. With `yielding_only`
+    /// only the rows of pairs that yield first are relaxed; the others stay hard.
+    fn slack_qp(&self, a_nom: Vec3, yielding_only: bool) -> Option<(Vec3, f64)> {
         let sw = self.cfg.slack_weight.sqrt();
         let mut rows: Vec<Row<4>> = Vec::with_capacity(
             self.barrier.len() + self.polytope.len() + self.ground_tilt.len() + 1,
         );
-        for r in &self.barrier {
+        for (r, &y) in self.barrier.iter().zip(&self.yielding) {
+            let relaxed = if yielding_only && !y { 0.0 } else { 1.0 / sw };
             rows.push(Row {
-                normal: [r.normal[0], r.normal[1], r.normal[2], 1.0 / sw],
+                normal: [r.normal[0], r.normal[1], r.normal[2], relaxed],
                 bound: r.bound,
             });
         }
@@ -723,11 +749,11 @@ mod tests {
             share: 0.5,
             pair: Some(row),
         };
-        let braking = PairRow::Braking {
+        let braking = PairRow::new(PairLaw::Braking {
             accel_mps2: 12.0,
             approach_rate_per_s: 6.0,
             rate_per_s: 2.0,
-        };
+        });
         let mut exponential_infeasible = 0;
         for b in [0.01, 0.1, 0.5, 1.0, 2.0, 2.7] {
             let closing = 0.99 * braking_profile(b, 12.0, 6.0).0;
@@ -748,7 +774,7 @@ mod tests {
                 };
                 // THEN this vehicle's half of the braking row always has a solution
                 assert!(!state(&[pair(n, b, braking)]), "b {b}, n {n}");
-                if state(&[pair(n, b, PairRow::Exponential)]) {
+                if state(&[pair(n, b, PairRow::new(PairLaw::Exponential))]) {
                     exponential_infeasible += 1;
                 }
             }

@@ -15,4 +15,4 @@ pub mod sensing;
 
 pub use filter::{ActuationLimits, FilterConfig, FilterReport, FilterState, SafetyFilter};
 pub use monitor::{cbf, MonitorConfig, SafetyConditions};
-pub use sensing::{PairRow, SensedPrimitive, SensingConfig, Sensor};
+pub use sensing::{PairLaw, PairRow, SensedPrimitive, SensingConfig, Sensor};

@@ -101,10 +101,37 @@ pub struct SensedPrimitive {
     pub pair: Option<PairRow>,
 }
 
-/// How the filter builds the shared row of a pair of vehicles (`[fleet] pair_barrier`;
-/// docs/SAFETY.md §2.1, [`crate::safety::filter`]).
+/// How the filter builds the shared row of a pair of vehicles (`[fleet]`; docs/SAFETY.md §2.1,
+/// [`crate::safety::filter`]): the barrier's law, its extra clearance and how it yields when
+/// the QP has no solution.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum PairRow {
+pub struct PairRow {
+    /// The law (`[fleet] pair_barrier`).
+    pub law: PairLaw,
+    /// Extra clearance (m) the pair's barrier keeps beyond the filter's d_s
+    /// (`[fleet] pair_margin_m`): `b_ij = ‖r_i − r_j‖ − ρ_i − ρ_j − d_s − margin`.
+    pub margin_m: f64,
+    /// When the QP has no solution, the fallback relaxes the pair rows only, keeping the rows
+    /// of the world's obstacles and of the ground hard, as long as that has a solution
+    /// (`[fleet] pair_rows_yield_first`): the other vehicle still holds its half of each pair
+    /// row, an obstacle or the ground holds nothing.
+    pub yield_first: bool,
+}
+
+impl PairRow {
+    /// A row with `law`, no margin, relaxed like every other row in the fallback.
+    pub fn new(law: PairLaw) -> Self {
+        PairRow {
+            law,
+            margin_m: 0.0,
+            yield_first: false,
+        }
+    }
+}
+
+/// The law of a pair's shared row ([`PairRow::law`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PairLaw {
     /// The exponential CBF `b̈ + k1 ḃ + k0 b ≥ 0` on `b_ij`, with the filter's k0, k1: the
     /// obstacle rows' law, blind to how hard the two can brake.
     Exponential,

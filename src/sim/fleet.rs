@@ -24,7 +24,7 @@ use super::traffic::{Body, Traffic};
 use super::{Flight, FlightOptions, Mission, Outcome, ReferenceSource, Stepper, Summary};
 use crate::control::{Controller, RightHandConfig};
 use crate::math::Vec3;
-use crate::safety::PairRow;
+use crate::safety::{PairLaw, PairRow};
 use crate::world::box_box_distance;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -57,6 +57,17 @@ pub struct FleetConfig {
     pub pair_approach_rate_per_s: f64,
     /// γ (s⁻¹) of the braking pair row `ḣ ≥ −γ h`. Default 2 (λ1 of the default filter).
     pub pair_rate_per_s: f64,
+    /// Extra clearance (m) each pair's barrier keeps beyond `[control.cbf] safety_distance_m`:
+    /// `b_ij = ‖r_i − r_j‖ − ρ_i − ρ_j − d_s − pair_margin_m`, so that what a squeezed vehicle's
+    /// fallback gives up (docs/SAFETY.md §2.1 (a)) comes out of this margin before it comes out
+    /// of d_s and the bodies. In [0, 10]. Default 0.1 (measured on the antipodal swaps, docs/SAFETY.md §2.1).
+    pub pair_margin_m: f64,
+    /// When a vehicle's QP has no solution, its fallback relaxes only its pair rows and keeps
+    /// the rows of the world's obstacles and of the ground hard, as long as those and the
+    /// actuation limits have a common point (else every row is relaxed, as without it): each
+    /// pair row still has the other vehicle's half behind it, an obstacle or the ground has
+    /// nothing. Default true.
+    pub pair_rows_yield_first: bool,
     /// The right-hand rule, the answer to symmetric deadlocks ([`crate::control::right_hand`]).
     pub right_hand: RightHandConfig,
     /// A vehicle that moved less than `stall_distance_m` over this time (s), away from its
@@ -74,6 +85,8 @@ impl Default for FleetConfig {
             pair_braking_mps2: 6.0,
             pair_approach_rate_per_s: 6.0,
             pair_rate_per_s: 2.0,
+            pair_margin_m: 0.1,
+            pair_rows_yield_first: true,
             right_hand: RightHandConfig::default(),
             stall_time_s: 2.0,
             stall_distance_m: 0.1,
@@ -94,13 +107,18 @@ pub enum PairBarrier {
 impl FleetConfig {
     /// The pair row the filters build from this section.
     pub fn pair_row(&self) -> PairRow {
-        match self.pair_barrier {
-            PairBarrier::Braking => PairRow::Braking {
+        let law = match self.pair_barrier {
+            PairBarrier::Braking => PairLaw::Braking {
                 accel_mps2: 2.0 * self.pair_braking_mps2,
                 approach_rate_per_s: self.pair_approach_rate_per_s,
                 rate_per_s: self.pair_rate_per_s,
             },
-            PairBarrier::Exponential => PairRow::Exponential,
+            PairBarrier::Exponential => PairLaw::Exponential,
+        };
+        PairRow {
+            law,
+            margin_m: self.pair_margin_m,
+            yield_first: self.pair_rows_yield_first,
         }
     }
 }

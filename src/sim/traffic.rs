@@ -187,7 +187,8 @@ mod tests {
     #[test]
     fn past_states_are_interpolated_between_the_frames_kept() {
         // GIVEN frames at 0, 0.1, 0.2, 0.3 s with x = 0, 1, 2, 3 and 0.15 s of history
-        let mut t = Traffic::new(vec![body(0.0)], 0.1, 0.15, 5, 0.5, PairRow::Exponential);
+        let row = PairRow::new(crate::safety::PairLaw::Exponential);
+        let mut t = Traffic::new(vec![body(0.0)], 0.1, 0.15, 5, 0.5, row);
         for k in 1..4 {
             t.push(&[body(k as f64)]);
         }

@@ -13,6 +13,8 @@
 //! pair_braking_mps2 = 6.0       # α: each vehicle's braking the pair row counts on
 //! pair_approach_rate_per_s = 6.0  # λ: near contact the pair closes at λ b at most
 //! pair_rate_per_s = 2.0         # γ of the braking row ḣ ≥ −γ h
+//! pair_margin_m = 0.1           # extra clearance of the pair rows beyond d_s (m)
+//! pair_rows_yield_first = true  # an infeasible QP relaxes the pair rows before the others
 //!
 //! [[vehicle]]
 //! name = "a"                    # default v0, v1, …
@@ -330,6 +332,13 @@ fn checked(f: FleetScene) -> Result<FleetScene, SceneError> {
                 format!("must be a number in (0, 1e4), got {x}"),
             ));
         }
+    }
+    if !(c.pair_margin_m.is_finite() && (0.0..=10.0).contains(&c.pair_margin_m)) {
+        return Err(invalid(
+            &file,
+            "fleet.pair_margin_m",
+            format!("must be a number in [0, 10] (m), got {}", c.pair_margin_m),
+        ));
     }
     let rh = &c.right_hand;
     for (k, x) in [
