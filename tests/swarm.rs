@@ -288,8 +288,8 @@ fn bad_fleet_files_name_the_field_and_what_is_allowed() {
 fn crowded_swaps_of_64_that_touched_with_the_bare_pair_rows_are_clean_with_the_margin_and_yielding()
 {
     // GIVEN two swaps of 64 of the campaign of seed 1 (scenes 101 and 90) that, with the pair
-    // rows as they were (no pair margin, every row relaxed alike when the QP has no solution),
-    // had a vehicle contact 39 mm deep and 5 ground contacts
+    // rows as they were (no pair margin, every row relaxed alike when the QP has no solution,
+    // γ = 2 s⁻¹), had a vehicle contact 39 mm deep and 5 ground contacts
     let p = Params::parse(SwarmFamily::Swap, &["swap.n=64".into()]).unwrap();
     let fly = |scene: u64, o: &[&str]| {
         let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
@@ -300,12 +300,16 @@ fn crowded_swaps_of_64_that_touched_with_the_bare_pair_rows_are_clean_with_the_m
             .fly(&FlightOptions::summary_only())
             .summary
     };
-    let bare = ["fleet.pair_margin_m=0", "fleet.pair_rows_yield_first=false"];
+    let bare = [
+        "fleet.pair_margin_m=0",
+        "fleet.pair_rows_yield_first=false",
+        "fleet.pair_rate_per_s=2",
+    ];
     let before = fly(101, &bare);
     assert!(before.vehicle_contacts > 0, "{before:?}");
     let before = fly(90, &bare);
     assert!(before.ground_contacts > 0, "{before:?}");
-    // WHEN flown with the defaults (a 0.1 m pair margin, the pair rows yielding first)
+    // WHEN flown with the defaults (a 0.1 m pair margin, the pair rows yielding first, γ = 3)
     // THEN neither has any contact, and every vehicle ends at its goal
     for scene in [101, 90] {
         let s = fly(scene, &[]);

@@ -55,7 +55,8 @@ pub struct FleetConfig {
     /// close at `λ b` at most (an exponential approach) instead of at the full braking curve,
     /// which the attitude's lag would overshoot. Default 6.
     pub pair_approach_rate_per_s: f64,
-    /// γ (s⁻¹) of the braking pair row `ḣ ≥ −γ h`. Default 2 (λ1 of the default filter).
+    /// γ (s⁻¹) of the braking pair row `ḣ ≥ −γ h`. Default 3 (measured on the antipodal
+    /// swaps with the pair margin, docs/SAFETY.md §2.1; 2, λ1 of the default filter, before).
     pub pair_rate_per_s: f64,
     /// Extra clearance (m) each pair's barrier keeps beyond `[control.cbf] safety_distance_m`:
     /// `b_ij = ‖r_i − r_j‖ − ρ_i − ρ_j − d_s − pair_margin_m`, so that what a squeezed vehicle's
@@ -84,7 +85,7 @@ impl Default for FleetConfig {
             pair_barrier: PairBarrier::Braking,
             pair_braking_mps2: 6.0,
             pair_approach_rate_per_s: 6.0,
-            pair_rate_per_s: 2.0,
+            pair_rate_per_s: 3.0,
             pair_margin_m: 0.1,
             pair_rows_yield_first: true,
             right_hand: RightHandConfig::default(),

@@ -12,7 +12,7 @@
 //! pair_barrier = "braking"      # or "exponential" (docs/SAFETY.md §2.1)
 //! pair_braking_mps2 = 6.0       # α: each vehicle's braking the pair row counts on
 //! pair_approach_rate_per_s = 6.0  # λ: near contact the pair closes at λ b at most
-//! pair_rate_per_s = 2.0         # γ of the braking row ḣ ≥ −γ h
+//! pair_rate_per_s = 3.0         # γ of the braking row ḣ ≥ −γ h
 //! pair_margin_m = 0.1           # extra clearance of the pair rows beyond d_s (m)
 //! pair_rows_yield_first = true  # an infeasible QP relaxes the pair rows before the others
 //!
