@@ -647,3 +647,25 @@ fn set_path(
     };
     set_path(next, parts, i + 1, value)
 }
+
+#[cfg(test)]
+mod raycast_tests {
+    #[test]
+    fn given_the_built_in_scenes_then_every_hit_is_the_reference_casts_to_the_bit() {
+        // GIVEN the built-in scenes and the office as a mesh
+        let mut worlds: Vec<_> = ["office", "outdoor", "moving"]
+            .iter()
+            .map(|n| super::Scene::builtin(n).unwrap().world)
+            .collect();
+        worlds.push(super::load("scenes/office_mesh.toml", []).unwrap().world);
+        // WHEN rays are cast from anywhere in any direction THEN every range is the reference
+        // casts' to the bit (`world::raycast`), many rays hit, and ties are rare
+        let (rays, hits, ties, beyond) =
+            crate::world::raycast::reference::assert_casts_match(&worlds, 33);
+        assert!(hits > rays / 4, "{hits} of {rays}");
+        assert!(
+            ties < rays / 200,
+            "{ties} ties ({beyond} beyond 0) of {rays}"
+        );
+    }
+}

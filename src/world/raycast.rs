@@ -306,6 +306,72 @@ impl RayScene {
 pub(crate) mod reference {
     use super::*;
 
+    /// Casts 20 000 seeded rays per world (with and without the ground) from anywhere (inside
+    /// obstacles too) in any direction, some along axes, and asserts each range equals the
+    /// reference cast's to the bit (the obstacle hit too, but on an exact tie of ranges).
+    /// Returns `(rays, hits, ties, ties beyond range 0)`.
+    pub(crate) fn assert_casts_match(worlds: &[World], seed: u64) -> (usize, usize, usize, usize) {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let (mut rays, mut hits, mut ties, mut ties_beyond) = (0, 0, 0, 0);
+        for world in worlds {
+            let (lo, hi) = world.obstacles.iter().fold(
+                (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
+                |(lo, hi), o| {
+                    (
+                        lo.min(o.bound_center - Vec3::splat(o.bound_radius)),
+                        hi.max(o.bound_center + Vec3::splat(o.bound_radius)),
+                    )
+                },
+            );
+            for scene in [RayScene::new(world), RayScene::new(world).without_ground()] {
+                for r in 0..20_000 {
+                    // WHEN a ray is cast from anywhere (inside obstacles too) in any direction,
+                    // some along axes, some as a camera's fan from one origin
+                    let o = Vec3::new(
+                        rng.random_range(lo.x - 1.0..hi.x + 1.0),
+                        rng.random_range(lo.y - 1.0..hi.y + 1.0),
+                        rng.random_range(-0.5..hi.z.max(1.0) + 1.0),
+                    );
+                    let mut d = Vec3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    );
+                    match r % 9 {
+                        0 => d = Vec3::new(d.x, 0.0, 0.0),
+                        1 => d = Vec3::new(0.0, d.y, 0.0),
+                        2 => d = Vec3::new(0.0, 0.0, d.z),
+                        3 => d = Vec3::new(d.x, d.y, 0.0),
+                        _ => {}
+                    }
+                    let d = d.normalize_or(Vec3::X);
+                    let t_max = [10.0, 1e3, f64::INFINITY][r % 3];
+                    let time = rng.random_range(0.0..2.0);
+                    let got = scene.cast(world, o, d, t_max, time);
+                    let want = cast(&scene, world, o, d, t_max, time);
+                    // THEN the range is the same to the bit, and so is what was hit (another
+                    // obstacle only on an exact tie of ranges, as inside overlapping parts)
+                    rays += 1;
+                    let bits = |h: Option<RayHit>| h.map(|h| h.t.to_bits());
+                    assert_eq!(bits(got), bits(want), "{o} {d} {t_max} {time}");
+                    let (g, w) = (got.map(|h| h.obstacle), want.map(|h| h.obstacle));
+                    assert_eq!(g.map(|g| g.is_some()), w.map(|w| w.is_some()), "{o} {d}");
+                    if got.is_some() {
+                        hits += 1;
+                    }
+                    if g != w {
+                        ties += 1;
+                        if got.unwrap().t > 0.0 {
+                            ties_beyond += 1;
+                        }
+                    }
+                }
+            }
+        }
+        (rays, hits, ties, ties_beyond)
+    }
+
     fn slab(o: f64, d: f64, h: f64, t0: &mut f64, t1: &mut f64) -> bool {
         if d == 0.0 {
             return o.abs() <= h;
@@ -633,88 +699,25 @@ mod tests {
         ));
         clutter.obstacles.extend(extra);
         let clutter = World::new(clutter.obstacles);
-        let mut worlds = vec![clutter];
-        for name in ["office", "outdoor", "moving"] {
-            worlds.push(crate::scene::Scene::builtin(name).unwrap().world);
-        }
-        worlds.push(
-            crate::scene::load("scenes/office_mesh.toml", [])
-                .unwrap()
-                .world,
-        );
-        worlds
+        vec![clutter]
     }
 
     #[test]
     fn given_worlds_of_every_kind_then_every_hit_is_the_reference_casts_to_the_bit() {
-        // GIVEN worlds of every primitive kind, meshes, moving obstacles and the scenes
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(33);
-        let (mut rays, mut hits, mut ties, mut ties_beyond) = (0, 0, 0, 0);
-        for world in worlds() {
-            let (lo, hi) = world.obstacles.iter().fold(
-                (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
-                |(lo, hi), o| {
-                    (
-                        lo.min(o.bound_center - Vec3::splat(o.bound_radius)),
-                        hi.max(o.bound_center + Vec3::splat(o.bound_radius)),
-                    )
-                },
-            );
-            for scene in [
-                RayScene::new(&world),
-                RayScene::new(&world).without_ground(),
-            ] {
-                for r in 0..20_000 {
-                    // WHEN a ray is cast from anywhere (inside obstacles too) in any direction,
-                    // some along axes, some as a camera's fan from one origin
-                    let o = Vec3::new(
-                        rng.random_range(lo.x - 1.0..hi.x + 1.0),
-                        rng.random_range(lo.y - 1.0..hi.y + 1.0),
-                        rng.random_range(-0.5..hi.z.max(1.0) + 1.0),
-                    );
-                    let mut d = Vec3::new(
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                    );
-                    match r % 9 {
-                        0 => d = Vec3::new(d.x, 0.0, 0.0),
-                        1 => d = Vec3::new(0.0, d.y, 0.0),
-                        2 => d = Vec3::new(0.0, 0.0, d.z),
-                        3 => d = Vec3::new(d.x, d.y, 0.0),
-                        _ => {}
-                    }
-                    let d = d.normalize_or(Vec3::X);
-                    let t_max = [10.0, 1e3, f64::INFINITY][r % 3];
-                    let time = rng.random_range(0.0..2.0);
-                    let got = scene.cast(&world, o, d, t_max, time);
-                    let want = reference::cast(&scene, &world, o, d, t_max, time);
-                    // THEN the range is the same to the bit, and so is what was hit (another
-                    // obstacle only on an exact tie of ranges, as inside overlapping parts)
-                    rays += 1;
-                    let bits = |h: Option<RayHit>| h.map(|h| h.t.to_bits());
-                    assert_eq!(bits(got), bits(want), "{o} {d} {t_max} {time}");
-                    let (g, w) = (got.map(|h| h.obstacle), want.map(|h| h.obstacle));
-                    assert_eq!(g.map(|g| g.is_some()), w.map(|w| w.is_some()), "{o} {d}");
-                    if got.is_some() {
-                        hits += 1;
-                    }
-                    if g != w {
-                        ties += 1;
-                        if got.unwrap().t > 0.0 {
-                            ties_beyond += 1;
-                        }
-                    }
-                }
-            }
-        }
-        // AND many rays hit something (58 648 of these 200 000, the rest leave the worlds'
-        // bounds or stop at t_max), and ties of two obstacles at one range are rare
+        // GIVEN worlds of every primitive kind, meshes and moving obstacles (the built-in
+        // scenes are checked the same way in `scene`'s tests)
+        // WHEN rays are cast from anywhere in any direction THEN every range is the
+        // reference's to the bit
+        let (rays, hits, ties, ties_beyond) = reference::assert_casts_match(&worlds(), 33);
+        // AND many rays hit something (the rest leave the worlds' bounds or stop at t_max),
+        // and ties of two obstacles at one range are rare (at range 0, from inside
+        // overlapping parts, or on faces that touch; only whether an obstacle or the ground
+        // was hit is used by scans)
         assert!(hits > rays / 4, "{hits} of {rays}");
-        // (254 of these 200 000: 224 at range 0, from inside overlapping parts, 30 beyond, on
-        // faces that touch; only whether an obstacle or the ground was hit is used by scans)
+        // (the clutter's overlapping parts: 213 of these 40 000 rays start inside two parts
+        // at once and tie at range 0; none beyond)
         assert!(
-            ties < rays / 200,
+            ties < rays / 100 && ties_beyond < rays / 1000,
             "{ties} ties ({ties_beyond} beyond 0) of {rays}"
         );
     }
