@@ -479,7 +479,7 @@ impl PointCloud {
     /// The cloud of `points` (m).
     pub fn new(points: Vec<Vec3>) -> PointCloud {
         let boxes: Vec<(Vec3, Vec3)> = points.iter().map(|p| (*p, *p)).collect();
-        let mut bvh = crate::world::bvh::Bvh::build(&boxes);
+        let mut bvh = crate::world::bvh::Bvh::build_nearest(&boxes);
         let points = bvh.order().iter().map(|&i| points[i as usize]).collect();
         bvh.use_leaf_order();
         PointCloud { points, bvh }

@@ -86,9 +86,20 @@ fn half_area(lo: Vec3, hi: Vec3) -> f64 {
 }
 
 impl Bvh {
-    /// The hierarchy over items with the bounding boxes `boxes` (`(min, max)`, m). Non-finite
-    /// boxes are not allowed (the callers check their geometry first).
+    /// The hierarchy over items with the bounding boxes `boxes` (`(min, max)`, m), for ray
+    /// casts ([`Bvh::cast`], on its 4-wide tree) and nearest-item queries ([`Bvh::best`]).
+    /// Non-finite boxes are not allowed (the callers check their geometry first).
     pub fn build(boxes: &[(Vec3, Vec3)]) -> Bvh {
+        let mut bvh = Self::build_nearest(boxes);
+        if !bvh.nodes.is_empty() {
+            bvh.wide = Self::widen(&bvh.nodes, &bvh.order, boxes);
+        }
+        bvh
+    }
+
+    /// As [`Bvh::build`] for nearest-item queries only ([`Bvh::best`]): without the 4-wide
+    /// tree the ray casts need, which [`Bvh::cast`] must then not be asked for.
+    pub fn build_nearest(boxes: &[(Vec3, Vec3)]) -> Bvh {
         let n = boxes.len();
         if n == 0 {
             return Bvh::default();
@@ -144,8 +155,11 @@ impl Bvh {
                 }
             }
         }
-        let wide = Self::widen(&nodes, &order, boxes);
-        Bvh { nodes, wide, order }
+        Bvh {
+            nodes,
+            wide: Vec::new(),
+            order,
+        }
     }
 
     /// The 4-wide tree of a binary one: each node takes its children, then, while it has fewer
@@ -383,6 +397,10 @@ impl Bvh {
         mut hit: F,
     ) -> Option<(f64, u32)> {
         if self.wide.is_empty() {
+            debug_assert!(
+                self.nodes.is_empty(),
+                "a ray cast on Bvh::build_nearest's tree"
+            );
             return None;
         }
         let o = [origin.x, origin.y, origin.z].map(|x| f32x4::splat(x as f32));
