@@ -68,7 +68,8 @@ fn generate_run_and_campaign_write_what_they_say() {
     std::fs::write(other.join("notes.txt"), "mine").unwrap();
     let e = quadnav(&["swarm", "run", s, "--out", other.to_str().unwrap()]);
     assert!(!e.status.success());
-    assert!(String::from_utf8_lossy(&e.stderr).contains("not a quadnav multi-vehicle result"));
+    let err = String::from_utf8_lossy(&e.stderr);
+    assert!(err.contains("notes.txt") && err.contains("did not write"), "{err}");
     assert_eq!(
         std::fs::read_to_string(other.join("notes.txt")).unwrap(),
         "mine"
@@ -201,4 +202,99 @@ fn a_campaign_takes_scene_overrides_and_names_a_bad_one() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn a_users_files_in_a_swarm_results_folder_are_never_replaced() {
+    let dir = tmp("planted");
+    let scene = dir.join("swap4.toml");
+    std::fs::create_dir_all(&dir).unwrap();
+    let s = scene.to_str().unwrap();
+    let g = quadnav(&[
+        "swarm", "generate", "swap", "--param", "swap.n=4", "--out", s,
+    ]);
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let (run, camp) = (dir.join("run"), dir.join("camp"));
+    let (r, c) = (run.to_str().unwrap(), camp.to_str().unwrap());
+    let fly_run = || quadnav(&["swarm", "run", s, "--out", r, "--report", "--overwrite"]);
+    let fly_camp = || {
+        quadnav(&[
+            "swarm",
+            "campaign",
+            "--family",
+            "swap",
+            "--param",
+            "swap.n=4",
+            "--count",
+            "2",
+            "--controllers",
+            "vrf+cbf",
+            "--out",
+            c,
+            "--overwrite",
+        ])
+    };
+    // GIVEN a run's and a campaign's results folders, which the same runs replace
+    for _ in 0..2 {
+        assert!(fly_run().status.success());
+        assert!(fly_camp().status.success());
+    }
+    // WHEN the user puts a file of their own at every depth, and the runs go again (even
+    // with --overwrite)
+    let mut planted = Vec::new();
+    for root in [&run, &camp] {
+        let mut dirs = vec![root.clone()];
+        while let Some(d) = dirs.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    dirs.push(p);
+                }
+            }
+            let mine = d.join("MINE.txt");
+            std::fs::write(&mine, "the user's").unwrap();
+            planted.push(mine);
+        }
+    }
+    assert!(planted.len() >= 4, "{planted:?}");
+    // THEN both are refused naming the file, and every planted file is as it was
+    for out in [fly_run(), fly_camp()] {
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("MINE.txt") && err.contains("did not write"),
+            "{err}"
+        );
+    }
+    for p in &planted {
+        assert_eq!(
+            std::fs::read_to_string(p).unwrap(),
+            "the user's",
+            "{}",
+            p.display()
+        );
+    }
+    // AND a file of the user's where a result would go is never replaced either
+    let fresh = dir.join("fresh");
+    std::fs::create_dir_all(&fresh).unwrap();
+    std::fs::write(fresh.join("fleets.csv"), "the user's").unwrap();
+    let out = quadnav(&[
+        "swarm",
+        "campaign",
+        "--family",
+        "swap",
+        "--param",
+        "swap.n=4",
+        "--count",
+        "1",
+        "--controllers",
+        "vrf+cbf",
+        "--out",
+        fresh.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert_eq!(
+        std::fs::read_to_string(fresh.join("fleets.csv")).unwrap(),
+        "the user's"
+    );
 }

@@ -1,8 +1,10 @@
 //! `quadnav swarm`: multi-vehicle scenes (`run`), the benchmark families (`generate`) and
 //! campaigns over them (`campaign`).
 
+use super::compare::take_folder;
 use super::error::CliError;
 use clap::{Args, Subcommand};
+use quadnav::output::folder::Claim;
 use quadnav::sim::FlightOptions;
 use quadnav::swarm::campaign::{run_scenes, SwarmDefinition};
 use quadnav::swarm::families::{generate, Params, SwarmFamily};
@@ -41,6 +43,10 @@ pub struct RunArgs {
     /// animated GIF with every vehicle, and index.html with the 3D viewer.
     #[arg(long, requires = "out")]
     pub report: bool,
+    /// Replace the results of another run in the output folder (files quadnav did not write
+    /// are never replaced).
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// `quadnav swarm generate`.
@@ -91,6 +97,10 @@ pub struct CampaignArgs {
     /// Output folder (fleets.csv, swarm.json, run.json).
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace the results of another run in the output folder (files quadnav did not write
+    /// are never replaced).
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// The report of a fleet's flight: the single-flight report with one flight per vehicle
@@ -147,10 +157,22 @@ pub fn run(action: &Action, quiet: bool) -> Result<(), CliError> {
                 None => prepared.fly(&options),
             };
             if let Some(dir) = &a.out {
+                // One run: the fleet's files and its report under one manifest.
+                let claim = Claim::new(format!(
+                    "swarm run {}{}{}",
+                    a.scene,
+                    a.controller
+                        .as_ref()
+                        .map_or(String::new(), |c| format!(" --controller {c}")),
+                    if a.report { " --report" } else { "" }
+                ))
+                .overwrite(a.overwrite);
+                let folder = take_folder(dir, &claim, quiet)?;
                 write_fleet(dir, &prepared, &flight).map_err(err)?;
                 if a.report {
                     report(&dir.join("report"), &prepared, &flight)?;
                 }
+                folder.finish()?;
             }
             if !quiet {
                 let s = &flight.summary;
@@ -201,7 +223,11 @@ pub fn run(action: &Action, quiet: bool) -> Result<(), CliError> {
             } else {
                 a.scenes.clone()
             };
+            // Taken before flying, so a refused folder costs no flight.
+            let claim = Claim::new("swarm campaign").overwrite(a.overwrite);
+            let folder = take_folder(&a.out, &claim, quiet)?;
             let r = run_scenes(&def, &scenes, Some(&a.out)).map_err(err)?;
+            folder.finish()?;
             if !quiet {
                 for c in &r.summary.controllers {
                     println!(

@@ -329,7 +329,14 @@ pub fn run_scenes(
             path: path.to_path_buf(),
             message: e.to_string(),
         };
-        std::fs::create_dir_all(dir).map_err(|e| io(dir, &e))?;
+        // A results folder (crate::output::folder): taken for this run unless the caller
+        // holds it, so files quadnav did not write are never replaced.
+        let run = if crate::output::folder::held(dir) {
+            None
+        } else {
+            let claim = crate::output::folder::Claim::new("swarm campaign");
+            Some(crate::output::folder::RunFolder::acquire(dir, &claim).map_err(|e| io(dir, &e))?)
+        };
         let mut csv = COLUMNS.join(",") + "\n";
         for r in &rows {
             csv.push_str(&r.to_line());
@@ -350,6 +357,9 @@ pub fn run_scenes(
         ] {
             let path = dir.join(name);
             crate::output::write_atomic(&path, text.as_bytes()).map_err(|e| io(&path, &e))?;
+        }
+        if let Some(run) = run {
+            run.finish().map_err(|e| io(dir, &e))?;
         }
     }
     Ok(SwarmRun {

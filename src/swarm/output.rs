@@ -14,6 +14,7 @@
 //! previous multi-vehicle result is refused, so no file quadnav did not write is replaced.
 
 use super::PreparedFleet;
+use crate::output::folder::{self, RunFolder};
 use crate::output::{log_csv, to_json, write_atomic, OutputError};
 use crate::sim::FleetFlight;
 use std::path::Path;
@@ -21,8 +22,9 @@ use std::path::Path;
 /// Why a results folder could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum FleetOutputError {
-    /// The folder holds files that are not a multi-vehicle result.
-    #[error("{0}: is not empty and holds no fleet.json: not a quadnav multi-vehicle result; use an empty or new folder")]
+    /// The results folder was refused (it holds files quadnav did not write, another run's
+    /// results, or is in use: [`crate::output::folder`]).
+    #[error("{0}")]
     Refused(String),
     /// A file could not be written.
     #[error(transparent)]
@@ -32,25 +34,36 @@ pub enum FleetOutputError {
     Scene(#[from] crate::scene::SceneError),
 }
 
-/// Writes the folder `dir` (see the module documentation).
+/// Writes the folder `dir` (see the module documentation). `dir` is a results folder
+/// ([`crate::output::folder`]): when no [`RunFolder`] of this process holds it, this call takes
+/// it for one run (`swarm run SCENE`), writes and finishes it with its `manifest.json`; a
+/// folder holding files quadnav did not write, or another run's results, is refused. To add
+/// a report as part of the same run, hold a [`RunFolder`] around both.
 ///
 /// # Errors
-/// [`FleetOutputError::Refused`] for a folder that holds other files; a write error naming
-/// the file.
+/// [`FleetOutputError::Refused`] for a refused folder; a write error naming the file.
 pub fn write_fleet(
     dir: &Path,
     prepared: &PreparedFleet,
     flight: &FleetFlight,
 ) -> Result<(), FleetOutputError> {
-    if dir.exists() && !dir.join("fleet.json").exists() {
-        let mut entries = std::fs::read_dir(dir).map_err(|e| OutputError {
-            path: dir.to_path_buf(),
-            source: e,
-        })?;
-        if entries.next().is_some() {
-            return Err(FleetOutputError::Refused(dir.display().to_string()));
-        }
+    if folder::held(dir) {
+        return write_fleet_files(dir, prepared, flight);
     }
+    let refused = |e: folder::FolderError| FleetOutputError::Refused(e.to_string());
+    let claim = folder::Claim::new(format!("swarm run {}", prepared.fleet.scene.name));
+    let run = RunFolder::acquire(dir, &claim).map_err(refused)?;
+    write_fleet_files(dir, prepared, flight)?;
+    run.finish().map_err(refused)?;
+    Ok(())
+}
+
+/// The files of [`write_fleet`], written into `dir` as it is.
+fn write_fleet_files(
+    dir: &Path,
+    prepared: &PreparedFleet,
+    flight: &FleetFlight,
+) -> Result<(), FleetOutputError> {
     let names: Vec<&str> = prepared
         .fleet
         .vehicles
