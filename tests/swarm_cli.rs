@@ -69,7 +69,10 @@ fn generate_run_and_campaign_write_what_they_say() {
     let e = quadnav(&["swarm", "run", s, "--out", other.to_str().unwrap()]);
     assert!(!e.status.success());
     let err = String::from_utf8_lossy(&e.stderr);
-    assert!(err.contains("notes.txt") && err.contains("did not write"), "{err}");
+    assert!(
+        err.contains("notes.txt") && err.contains("did not write"),
+        "{err}"
+    );
     assert_eq!(
         std::fs::read_to_string(other.join("notes.txt")).unwrap(),
         "mine"
