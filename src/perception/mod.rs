@@ -11,6 +11,8 @@
 //! - [`frames`]: the map over time as a flight's views, GIF and replay draw it;
 //! - [`sensor`]: [`PointSensor`], one vehicle's sensor and map as the closed loop steps it.
 //!
+//! - [`visibility`]: the newest scan's rays by azimuth, answering the observed free distance
+//!   along the motion at every control step;
 //! - [`tracks`]: the points not at rest, clustered and tracked with a velocity estimate
 //!   (`[sensing.map] obstacle_speed_mps` > 0).
 //!
@@ -27,6 +29,7 @@ pub mod map;
 pub mod scan;
 pub mod sensor;
 pub mod tracks;
+pub mod visibility;
 
 pub use config::{DepthConfig, LidarConfig, MapConfig, Mount, SensorModel};
 pub use frames::SensedFrame;

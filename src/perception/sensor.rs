@@ -3,8 +3,9 @@
 //! map, and answers what the controllers need.
 
 use super::config::{DepthConfig, LidarConfig, MapConfig, SensorModel};
-use super::map::{free_distance, LocalMap, NearPoint};
+use super::map::{LocalMap, NearPoint};
 use super::scan::{RayPattern, Scan};
+use super::visibility::FreeIndex;
 use crate::math::{Quat, Vec3};
 use crate::world::{RayScene, SensedObstacle, World};
 use std::collections::VecDeque;
@@ -49,6 +50,10 @@ pub struct PointSensor {
     spare: Vec<Scan>,
     face_motion: bool,
     near: Vec<NearPoint>,
+    /// The newest scan's rays by azimuth, for the frontier; built when first asked after a
+    /// scan is delivered.
+    free: FreeIndex,
+    free_stale: bool,
 }
 
 impl PointSensor {
@@ -73,6 +78,8 @@ impl PointSensor {
             spare: Vec::new(),
             face_motion,
             near: Vec::new(),
+            free: FreeIndex::default(),
+            free_stale: true,
         })
     }
 
@@ -137,6 +144,7 @@ impl PointSensor {
             if let Some(old) = self.latest.replace(scan) {
                 self.spare.push(old);
             }
+            self.free_stale = true;
             changed = true;
         }
         changed
@@ -179,9 +187,10 @@ impl PointSensor {
     /// `p` (m) moving at `v` (m/s) horizontally faster than `[sensing.map]
     /// visibility_min_speed_mps`, the point `p + D u` with u the horizontal direction of `v`
     /// and D the observed free distance of the newest scan along u
-    /// ([`super::map::free_distance`]) less the distance the vehicle has moved since the scan.
-    /// `None` without a scan, at lower speed or with the bound off.
-    pub fn frontier(&self, p: Vec3, v: Vec3, t: f64) -> Option<NearPoint> {
+    /// ([`super::map::free_distance`], answered by [`FreeIndex`]) less the distance the
+    /// vehicle has moved since the scan. `None` without a scan, at lower speed or with the
+    /// bound off.
+    pub fn frontier(&mut self, p: Vec3, v: Vec3, t: f64) -> Option<NearPoint> {
         if !self.map_cfg.visibility_bound {
             return None;
         }
@@ -192,8 +201,12 @@ impl PointSensor {
             return None;
         }
         let u = h / speed;
-        let cone = self.map_cfg.visibility_cone_deg.to_radians();
-        let d = free_distance(scan, &self.pattern, u, cone);
+        if self.free_stale {
+            let cone = self.map_cfg.visibility_cone_deg.to_radians();
+            self.free.build(scan, &self.pattern, cone);
+            self.free_stale = false;
+        }
+        let d = self.free.free_distance(u);
         let moved = (p - scan.origin).length();
         let d = (d - moved).max(0.0);
         Some(NearPoint {
