@@ -14,14 +14,12 @@ use super::config::MapConfig;
 use super::scan::{RayPattern, Return, Scan};
 use super::tracks::Tracker;
 use crate::math::Vec3;
-use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
-use std::hash::BuildHasherDefault;
 
-/// The map's hasher: SipHash with fixed keys, so the map's iteration order (and with it every
-/// tie the flight breaks by it) is the same in every run — `RandomState` would draw new keys
-/// per map.
-type Fixed = BuildHasherDefault<DefaultHasher>;
+/// The map's hasher: foldhash with a fixed seed, so the map's iteration order (and with it
+/// every tie the flight breaks by it) is the same in every run — `RandomState` would draw new
+/// keys per map; SipHash (the standard library's) took a third of a frame's insertion.
+type Fixed = foldhash::fast::FixedState;
 
 /// A point of the map.
 #[derive(Clone, Copy, Debug, PartialEq)]
