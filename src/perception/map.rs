@@ -86,15 +86,27 @@ pub struct LocalMap {
     doomed: Vec<[i32; 3]>,
     /// Scratch: candidates of a query.
     near: Vec<NearPoint>,
-    /// The points near where [`LocalMap::prepare`] last took them.
+    /// The points near where [`LocalMap::prepare`] last took them (moving points).
     subset: Vec<MapPoint>,
+    /// The candidates of the nearest point per bin (points at rest), position and time seen:
+    /// [`LocalMap::take_candidates`].
+    candidates: Vec<(Vec3, f64)>,
+    /// Scratch of [`LocalMap::take_candidates`]: position, time seen, distance, bins.
+    scratch: Vec<(Vec3, f64, f64, u64)>,
     subset_at: Vec3,
     subset_range: f64,
     subset_dirty: bool,
 }
 
-/// How far (m) the query point may move before [`LocalMap::prepare`] takes its subset again.
+/// How far (m) the query point may move before [`LocalMap::prepare`] takes its subset of
+/// moving points again.
 const SUBSET_SLACK: f64 = 0.25;
+
+/// How far (m) the query point may move before [`LocalMap::prepare`] takes its candidates
+/// (points at rest) again: the less, the fewer candidates (a point is left out only when
+/// another is surely nearer by twice this) but the more often they are taken; the map
+/// changes with every scan anyway (every 6–7 control steps at 30 Hz).
+const CANDIDATE_SLACK: f64 = 0.05;
 
 /// Direction bins of [`LocalMap::prepare`]: a cube map, 3 × 3 cells per face.
 pub const BINS: usize = 54;
@@ -112,8 +124,111 @@ fn bin(w: Vec3) -> usize {
     if m <= 0.0 {
         return 0;
     }
-    let cell = |x: f64| (((x / m + 1.0) * 1.5) as usize).min(2);
+    // ⌊(x/m + 1)·1.5⌋ in 0..=2 (below 0 and NaN: 0), by comparisons.
+    let cell = |x: f64| {
+        let t = (x / m + 1.0) * 1.5;
+        usize::from(t >= 1.0) + usize::from(t >= 2.0)
+    };
     face * 9 + cell(u) * 3 + cell(v)
+}
+
+/// The bin of every vector within `s` (m) of `c`, when they all share one: the bin of `c` if
+/// `c` lies farther than `s` (plus 1e-9) from each of the four planes through the origin that
+/// bound it. A bin is the cone where, on its face (axis of the largest magnitude m), each of
+/// the other two components x satisfies `k_lo m ≤ x < k_hi m` for its cell's pair of slopes
+/// out of −1, −⅓, ⅓, 1; the plane `x = k m` lies `|x − k m| / √(1 + k²)` from `c`.
+fn sure_bin(c: Vec3, s: f64) -> Option<usize> {
+    const K: [f64; 4] = [-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0];
+    // 1 / √(1 + k²) for k = ±1 and ±⅓.
+    const N: [f64; 4] = [
+        std::f64::consts::FRAC_1_SQRT_2,
+        0.948_683_298_050_513_8,
+        0.948_683_298_050_513_8,
+        std::f64::consts::FRAC_1_SQRT_2,
+    ];
+    let a = c.abs();
+    let (face, u, v, m) = if a.x >= a.y && a.x >= a.z {
+        (if c.x > 0.0 { 0 } else { 1 }, c.y, c.z, a.x)
+    } else if a.y >= a.z {
+        (if c.y > 0.0 { 2 } else { 3 }, c.x, c.z, a.y)
+    } else {
+        (if c.z > 0.0 { 4 } else { 5 }, c.x, c.y, a.z)
+    };
+    if m <= 0.0 {
+        return None;
+    }
+    let cell = |x: f64| {
+        let t = (x / m + 1.0) * 1.5;
+        usize::from(t >= 1.0) + usize::from(t >= 2.0)
+    };
+    let (cu, cv) = (cell(u), cell(v));
+    let room = |x: f64, k: usize| ((x - K[k] * m) * N[k]).min((K[k + 1] * m - x) * N[k + 1]);
+    if room(u, cu).min(room(v, cv)) > s + 1e-9 {
+        Some(face * 9 + cu * 3 + cv)
+    } else {
+        None
+    }
+}
+
+/// Every bin [`bin`] can give a vector within the box `c ± s` (componentwise, s ≥ 0), as bits
+/// of a mask: a superset, by interval arithmetic on the face rule (the axis of the largest
+/// magnitude, ties to the earlier axis) and on the cells' ratios, each widened by 1e-9.
+fn bins_within(c: Vec3, s: f64) -> u64 {
+    const ALL: u64 = (1u64 << BINS) - 1;
+    let lo = [c.x - s, c.y - s, c.z - s];
+    let hi = [c.x + s, c.y + s, c.z + s];
+    let mut mn = [0.0f64; 3];
+    let mut mx = [0.0f64; 3];
+    for i in 0..3 {
+        mn[i] = if lo[i] > 0.0 {
+            lo[i]
+        } else if hi[i] < 0.0 {
+            -hi[i]
+        } else {
+            0.0
+        };
+        mx[i] = lo[i].abs().max(hi[i].abs());
+    }
+    if mn == [0.0; 3] {
+        // The box holds the origin (and `bin` gives 0 there): anything.
+        return ALL;
+    }
+    // The cells a ratio u/m takes for u in [ul, uh], m in [ml, mh] (m ≥ 0).
+    let cells = |ul: f64, uh: f64, ml: f64, mh: f64| -> (usize, usize) {
+        if ml <= 0.0 {
+            return (0, 2);
+        }
+        let (rl, rh) = ((ul / ml).min(ul / mh), (uh / ml).max(uh / mh));
+        let cell = |x: f64| {
+            let t = (x + 1.0) * 1.5;
+            usize::from(t >= 1.0) + usize::from(t >= 2.0)
+        };
+        (cell(rl - 1e-9), cell(rh + 1e-9))
+    };
+    let mut mask = 0u64;
+    for axis in 0..3 {
+        let (j, k) = match axis {
+            0 => (1, 2),
+            1 => (0, 2),
+            _ => (0, 1),
+        };
+        if mx[axis] < mn[j] || mx[axis] < mn[k] {
+            continue;
+        }
+        let (u0, u1) = cells(lo[j], hi[j], mn[axis], mx[axis]);
+        let (v0, v1) = cells(lo[k], hi[k], mn[axis], mx[axis]);
+        for (face, possible) in [(2 * axis, hi[axis] > 0.0), (2 * axis + 1, lo[axis] <= 0.0)] {
+            if !possible {
+                continue;
+            }
+            for u in u0..=u1 {
+                for v in v0..=v1 {
+                    mask |= 1u64 << (face * 9 + u * 3 + v);
+                }
+            }
+        }
+    }
+    mask
 }
 
 /// Most voxels a map keeps: beyond it the oldest are forgotten first.
@@ -286,38 +401,48 @@ impl LocalMap {
         // The points within `range + SUBSET_SLACK` of where the subset was last taken, taken
         // again after each change of the map or a move of more than the slack: every point
         // within `range` of `p` is in it.
+        let moving = self.speed > 0.0;
+        let slack = if moving {
+            SUBSET_SLACK
+        } else {
+            CANDIDATE_SLACK
+        };
         let stale = self.subset_dirty
-            || (p - self.subset_at).length() > SUBSET_SLACK
+            || (p - self.subset_at).length() > slack
             || range != self.subset_range;
         if stale {
-            let reach = range + SUBSET_SLACK;
-            let r2 = reach * reach;
-            self.subset.clear();
-            self.subset.extend(
-                self.cells
-                    .values()
-                    .filter(|m| (m.position - p).length_squared() <= r2)
-                    .copied(),
-            );
+            if moving {
+                let reach = range + SUBSET_SLACK;
+                let r2 = reach * reach;
+                self.subset.clear();
+                self.subset.extend(
+                    self.cells
+                        .values()
+                        .filter(|m| (m.position - p).length_squared() <= r2)
+                        .copied(),
+                );
+            } else {
+                self.take_candidates(p, range);
+            }
             self.subset_at = p;
             self.subset_range = range;
             self.subset_dirty = false;
         }
         let r2 = range * range;
         self.near.clear();
-        if self.speed > 0.0 {
+        if moving {
             self.prepare_moving(p, now, r2);
         } else {
             let mut best = [(f64::INFINITY, Vec3::ZERO, 0.0f64); BINS];
-            for m in &self.subset {
-                let w = m.position - p;
+            for &(position, seen) in &self.candidates {
+                let w = position - p;
                 let d2 = w.length_squared();
                 if d2 > r2 {
                     continue;
                 }
                 let b = bin(w);
                 if d2 < best[b].0 {
-                    best[b] = (d2, m.position, m.seen);
+                    best[b] = (d2, position, seen);
                 }
             }
             for (d2, q, seen) in best {
@@ -336,6 +461,60 @@ impl LocalMap {
         }
         self.near
             .sort_unstable_by(|a, b| a.distance.total_cmp(&b.distance));
+    }
+
+    /// The points that can be the nearest of their direction bin seen from any point within
+    /// [`CANDIDATE_SLACK`] of `p0` (m), within `range` (m), in the map's order: the candidates
+    /// [`LocalMap::prepare`] reads until the map changes or the query point moves farther.
+    ///
+    /// A point at distance d₀ from `p0` is at d ∈ [d₀ − s, d₀ + s] from a query point within s
+    /// of `p0`, and lies in one of the bins [`bins_within`] gives. A point that can lie in only
+    /// one bin b with d₀ + s ≤ `range` is in b, within range, from every such query point: so
+    /// a point whose every possible bin b holds such a point with d₀' + s < d₀ − s is farther
+    /// than that one in whichever bin it falls, never the nearest, and is left out. The
+    /// nearest of every bin, and the first of equals in the map's order, are those of all the
+    /// points: the same as without the pruning, to the bit (`tests`).
+    fn take_candidates(&mut self, p0: Vec3, range: f64) {
+        // A hair over the slack: the query's own rounding.
+        let s = CANDIDATE_SLACK + 1e-9;
+        let reach = range + s;
+        let r2 = reach * reach;
+        let mut upper = [f64::INFINITY; BINS];
+        self.scratch.clear();
+        for m in self.cells.values() {
+            let w0 = m.position - p0;
+            let d2 = w0.length_squared();
+            if d2 > r2 {
+                continue;
+            }
+            let d0 = d2.sqrt();
+            let mask = match sure_bin(w0, s) {
+                Some(b) => 1u64 << b,
+                None => bins_within(w0, s),
+            };
+            if mask.count_ones() == 1 && d0 + s <= range {
+                let b = mask.trailing_zeros() as usize;
+                upper[b] = upper[b].min(d0 + s);
+            }
+            self.scratch.push((m.position, m.seen, d0, mask));
+        }
+        self.candidates.clear();
+        for &(position, seen, d0, mask) in &self.scratch {
+            let low = d0 - s;
+            let mut bits = mask;
+            let mut keep = false;
+            while bits != 0 {
+                let b = bits.trailing_zeros() as usize;
+                if low <= upper[b] {
+                    keep = true;
+                    break;
+                }
+                bits &= bits - 1;
+            }
+            if keep {
+                self.candidates.push((position, seen));
+            }
+        }
     }
 
     /// [`LocalMap::prepare`] with moving points: a point not yet at rest
@@ -507,5 +686,207 @@ impl PointCloud {
                 |i, _| (self.points[i as usize] - p).length(),
             )
             .map_or(f64::INFINITY, |b| b.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// WHEN vectors are drawn anywhere in boxes about random centres (near the origin, on the
+    /// bins' edges, along the axes), every size of box
+    /// THEN each vector's bin is one of the bins `bins_within` gives for its box.
+    #[test]
+    fn the_bins_within_a_box_hold_every_vector_of_it() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for n in 0..20_000 {
+            let s = [0.0, 0.01, 0.25, 1.0][n % 4];
+            let mut c = Vec3::new(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+            );
+            match n % 5 {
+                // On a cell's edge: |u| = m/3.
+                0 => c.y = c.x.abs() / 3.0,
+                // On a face's edge: |x| = |y|.
+                1 => c.y = -c.x,
+                // Along an axis.
+                2 => {
+                    c.y = 0.0;
+                    c.z = 0.0
+                }
+                _ => {}
+            }
+            let mask = bins_within(c, s);
+            for _ in 0..20 {
+                let w = c + Vec3::new(
+                    rng.random_range(-s..=s),
+                    rng.random_range(-s..=s),
+                    rng.random_range(-s..=s),
+                );
+                assert!(mask & (1 << bin(w)) != 0, "{w:?} in {c:?} ± {s}");
+            }
+            let corner = c + Vec3::splat(s);
+            assert!(mask & (1 << bin(corner)) != 0);
+        }
+    }
+
+    /// WHEN vectors are drawn within a ball about random centres (many near the bins' edges)
+    /// THEN where `sure_bin` names a bin, every vector of the ball is in it; and it names one
+    /// for most centres far from the edges.
+    #[test]
+    fn a_sure_bin_holds_the_whole_ball() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut sure = 0;
+        for n in 0..20_000 {
+            let s = [0.01, 0.05, 0.25][n % 3];
+            let mut c = Vec3::new(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+            );
+            if n % 2 == 0 {
+                // Just off a cell's edge (|u| = m/3) or a face's (|x| = |y|).
+                let e = rng.random_range(-0.1..0.1);
+                if n % 4 == 0 {
+                    c.y = c.x.abs() / 3.0 + e;
+                } else {
+                    c.y = c.x + e;
+                }
+            }
+            let Some(b) = sure_bin(c, s) else { continue };
+            sure += 1;
+            assert_eq!(b, bin(c));
+            for _ in 0..40 {
+                let d = Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                if d.length() < 1e-3 {
+                    continue;
+                }
+                let w = c + d.normalize() * s * rng.random_range(0.5..=1.0);
+                assert_eq!(bin(w), b, "{w:?} off {c:?} by {s}");
+            }
+        }
+        assert!(sure > 5_000, "{sure}");
+    }
+
+    /// The nearest point per bin over every point of the map, in the map's order: what
+    /// [`LocalMap::prepare`] gave before its candidates.
+    fn nearest_of_all(map: &LocalMap, p: Vec3, now: f64, range: f64) -> Vec<NearPoint> {
+        let r2 = range * range;
+        let mut best = [(f64::INFINITY, Vec3::ZERO, 0.0f64); BINS];
+        for m in map.cells.values() {
+            let w = m.position - p;
+            let d2 = w.length_squared();
+            if d2 > r2 {
+                continue;
+            }
+            let b = bin(w);
+            if d2 < best[b].0 {
+                best[b] = (d2, m.position, m.seen);
+            }
+        }
+        let mut near: Vec<NearPoint> = best
+            .iter()
+            .filter(|b| b.0.is_finite())
+            .map(|&(d2, q, seen)| {
+                let d = d2.sqrt();
+                NearPoint {
+                    position: q,
+                    distance: d,
+                    gradient: if d > 1e-12 { (p - q) / d } else { Vec3::Z },
+                    age: (now - seen).max(0.0),
+                    velocity: Vec3::ZERO,
+                    closing: 0.0,
+                }
+            })
+            .collect();
+        near.sort_unstable_by(|a, b| a.distance.total_cmp(&b.distance));
+        near
+    }
+
+    /// WHEN maps of walls, posts and scattered points (some on a voxel grid, so equal
+    /// distances occur) are queried along random walks, the map changing now and then
+    /// THEN every query's nearest points per bin equal those over all the map's points, to the
+    /// bit and in the same order.
+    #[test]
+    fn the_candidates_give_the_nearest_points_of_all_to_the_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let cfg = MapConfig::default();
+        let mut queries = 0;
+        for world in 0..12 {
+            let mut map = LocalMap::new(&cfg);
+            let add = |map: &mut LocalMap, q: Vec3, t: f64| {
+                let key = map.key(q);
+                map.cells.insert(
+                    key,
+                    MapPoint {
+                        position: q,
+                        seen: t,
+                        first: t,
+                        track: None,
+                        rest: false,
+                    },
+                );
+            };
+            let grid = world % 2 == 0;
+            let fill = |map: &mut LocalMap, rng: &mut rand_chacha::ChaCha8Rng, t: f64| {
+                for _ in 0..rng.random_range(200..3000) {
+                    let mut q = Vec3::new(
+                        rng.random_range(-4.0..4.0),
+                        rng.random_range(-4.0..4.0),
+                        rng.random_range(-1.0..3.0),
+                    );
+                    match rng.random_range(0..3) {
+                        0 => q.x = 1.5,
+                        1 => q.y = -2.0,
+                        _ => {}
+                    }
+                    if grid {
+                        q = (q / 0.1).round() * 0.1;
+                    }
+                    add(map, q, t);
+                }
+            };
+            fill(&mut map, &mut rng, 0.0);
+            let mut p = Vec3::new(0.0, 0.0, 1.0);
+            let range = [3.0, 1.0, 5.0][world % 3];
+            for step in 0..400 {
+                let now = step as f64 * 0.005;
+                // Steps up to the slack, so queries fall anywhere within it of where the
+                // candidates were taken.
+                p += Vec3::new(
+                    rng.random_range(-0.03..0.03),
+                    rng.random_range(-0.03..0.03),
+                    rng.random_range(-0.01..0.01),
+                );
+                if grid && step % 50 == 0 {
+                    // On a voxel grid too: distances to grid points tie.
+                    p = (p / 0.1).round() * 0.1;
+                }
+                if step % 37 == 0 {
+                    fill(&mut map, &mut rng, now);
+                    map.subset_dirty = true;
+                }
+                map.prepare(p, now, range);
+                let want = nearest_of_all(&map, p, now, range);
+                assert_eq!(map.near.len(), want.len());
+                for (a, b) in map.near.iter().zip(&want) {
+                    assert_eq!(
+                        a.position.to_array().map(f64::to_bits),
+                        b.position.to_array().map(f64::to_bits)
+                    );
+                    assert_eq!(a.distance.to_bits(), b.distance.to_bits());
+                    assert_eq!(a.age.to_bits(), b.age.to_bits());
+                }
+                queries += 1;
+            }
+        }
+        assert_eq!(queries, 4800);
     }
 }
