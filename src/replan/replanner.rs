@@ -173,7 +173,16 @@ pub struct Replanner {
     sensed: Vec<(usize, Vec3, Vec3)>,
     /// The map's points as last taken (with a point sensor), and when (s).
     cloud: Option<(PointCloud, f64)>,
+    /// Whether each map point of the last take was news (not explained by a known obstacle),
+    /// by its position's bits: a point the sensor has not seen again since is where it was,
+    /// and its answer is taken over without a clearance query.
+    news: NewsMemo,
+    /// Scratch: the memo being made.
+    news_next: NewsMemo,
 }
+
+/// [`Replanner`]'s memo of which map points are news, keyed by the bits of their position.
+type NewsMemo = std::collections::HashMap<[u64; 3], bool, foldhash::fast::FixedState>;
 
 impl std::fmt::Debug for Replanner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -214,6 +223,8 @@ impl Replanner {
             events: Vec::new(),
             sensed: Vec::new(),
             cloud: None,
+            news: NewsMemo::default(),
+            news_next: NewsMemo::default(),
         }
     }
 
@@ -351,11 +362,22 @@ impl ReferenceSource for Replanner {
                     // Points the known obstacles explain (within 0.15 m of one) are no news:
                     // the planner has those obstacles already.
                     let known = self.world.known();
+                    let (memo, next) = (&self.news, &mut self.news_next);
+                    next.clear();
                     let news = map
                         .points()
                         .map(|m| m.position)
-                        .filter(|p| known.clearance(*p) > 0.15)
+                        .filter(|p| {
+                            let key = p.to_array().map(f64::to_bits);
+                            let is = match memo.get(&key) {
+                                Some(&is) => is,
+                                None => known.clearance(*p) > 0.15,
+                            };
+                            next.insert(key, is);
+                            is
+                        })
                         .collect();
+                    std::mem::swap(&mut self.news, &mut self.news_next);
                     self.cloud = Some((PointCloud::new(news), t));
                 }
             }
