@@ -159,6 +159,7 @@ impl RayPattern {
 
     /// The ray nearest to direction `d` (unit, sensor frame), if `d` is within the pattern's
     /// field of view.
+    #[inline]
     pub fn ray_towards(&self, d: Vec3) -> Option<usize> {
         match self.layout {
             Layout::Pinhole {
