@@ -269,14 +269,29 @@ impl Scan {
         self.returns.clear();
         let key0 = splitmix(seed ^ splitmix(index.wrapping_add(0x5EED)));
         let noisy = pattern.noise_const > 0.0 || pattern.noise_r2 > 0.0;
-        for (k, d) in pattern.dirs.iter().enumerate() {
+        let dropped = |k: usize| {
             let key = splitmix(key0 ^ k as u64);
-            if pattern.dropout > 0.0 && uniform(key) < pattern.dropout {
+            (key, pattern.dropout > 0.0 && uniform(key) < pattern.dropout)
+        };
+        // The rays not dropped, cast together from the one origin (the same hits as one by
+        // one, `RayScene::cast_bundle`).
+        let dirs: Vec<Vec3> = pattern
+            .dirs
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| !dropped(k).1)
+            .map(|(_, d)| rot * *d)
+            .collect();
+        let mut hits = vec![None; dirs.len()];
+        scene.cast_bundle(world, self.origin, &dirs, pattern.max_range, t, &mut hits);
+        let mut hits = hits.into_iter();
+        for k in 0..pattern.dirs.len() {
+            let (key, dropped) = dropped(k);
+            if dropped {
                 self.returns.push(Return::None);
                 continue;
             }
-            let dir = rot * *d;
-            let r = match scene.cast(world, self.origin, dir, pattern.max_range, t) {
+            let r = match hits.next().expect("one hit per ray not dropped") {
                 None => {
                     self.returns.push(Return::Free);
                     continue;

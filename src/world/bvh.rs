@@ -504,6 +504,87 @@ impl Bvh {
         found
     }
 
+    /// The items a ray from `origin` whose direction lies in the box `[dlo, dhi]` may meet at
+    /// `t ≤ t_bound` (m, along a unit direction), each with a lower bound on where any such ray
+    /// enters its box (m): pushed onto `out` as `(bound, item)`, in no particular order.
+    ///
+    /// The test is the slab test over an interval of directions (for each axis, some `t` with
+    /// `t·dlo ≤ hi − o` and `t·dhi ≥ lo − o`), exact for the box of directions and so
+    /// conservative for any set of rays inside it, on the same padded boxes as [`Bvh::cast`]:
+    /// every item [`Bvh::cast`] could report for one of those rays is among them, and the
+    /// bound is at most its hit `t`.
+    pub fn cull(
+        &self,
+        origin: Vec3,
+        dlo: Vec3,
+        dhi: Vec3,
+        t_bound: f64,
+        out: &mut Vec<(f64, u32)>,
+    ) {
+        if self.wide.is_empty() {
+            debug_assert!(
+                self.nodes.is_empty(),
+                "a ray cull on Bvh::build_nearest's tree"
+            );
+            return;
+        }
+        let o = [origin.x, origin.y, origin.z];
+        let (dlo, dhi) = ([dlo.x, dlo.y, dlo.z], [dhi.x, dhi.y, dhi.z]);
+        let mut stack = [0u32; 64];
+        let mut spill: Vec<u32> = Vec::new();
+        let mut sp = 1usize;
+        loop {
+            let index = if sp > 0 {
+                sp -= 1;
+                stack[sp]
+            } else if let Some(i) = spill.pop() {
+                i
+            } else {
+                break;
+            };
+            let node = &self.wide[index as usize];
+            'slot: for i in 0..4 {
+                if node.lo[0][i] > node.hi[0][i] {
+                    // An unused slot.
+                    continue;
+                }
+                let (mut t0, mut t1) = (0.0f64, t_bound);
+                for k in 0..3 {
+                    let l = f64::from(node.lo[k][i]) - o[k];
+                    let h = f64::from(node.hi[k][i]) - o[k];
+                    // Some direction of the box with t·d_k ≤ h: t·dlo_k ≤ h.
+                    if dlo[k] > 0.0 {
+                        t1 = t1.min(h / dlo[k]);
+                    } else if dlo[k] < 0.0 {
+                        t0 = t0.max(h / dlo[k]);
+                    } else if h < 0.0 {
+                        continue 'slot;
+                    }
+                    // And with t·d_k ≥ l: t·dhi_k ≥ l.
+                    if dhi[k] > 0.0 {
+                        t0 = t0.max(l / dhi[k]);
+                    } else if dhi[k] < 0.0 {
+                        t1 = t1.min(l / dhi[k]);
+                    } else if l > 0.0 {
+                        continue 'slot;
+                    }
+                }
+                if t0 > t1 {
+                    continue;
+                }
+                let code = node.child[i];
+                if code & LEAF != 0 {
+                    out.push((t0, self.order[(code & !LEAF) as usize]));
+                } else if sp < stack.len() {
+                    stack[sp] = code;
+                    sp += 1;
+                } else {
+                    spill.push(code);
+                }
+            }
+        }
+    }
+
     /// [`Bvh::cast`] on the binary tree, as it was before the 4-wide tree: the reference the
     /// tests compare the 4-wide traversal with.
     #[cfg(test)]

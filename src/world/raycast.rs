@@ -272,6 +272,21 @@ impl RayScene {
                 obstacle: Some(self.parts[k as usize].obstacle as usize),
             });
         }
+        self.cast_moving(world, origin, dir, time, best, hit)
+    }
+
+    /// The moving obstacles' part of [`RayScene::cast`]: `hit` (at `best`, m, or nothing
+    /// before `best`) or the first moving obstacle met before it.
+    #[inline]
+    fn cast_moving(
+        &self,
+        world: &World,
+        origin: Vec3,
+        dir: Vec3,
+        time: f64,
+        mut best: f64,
+        mut hit: Option<RayHit>,
+    ) -> Option<RayHit> {
         for &i in &self.moving {
             let ob = &world.obstacles[i];
             let offset = ob.motion.displacement(time);
@@ -297,6 +312,373 @@ impl RayScene {
             }
         }
         hit
+    }
+
+    /// [`RayScene::cast`] of every ray `origin + t dirs[k]` (each `dirs[k]` unit) into
+    /// `out[k]`, with the same `t_max` (m) and `time` (s): the same hits as casting each ray
+    /// alone (every range to the bit; the obstacle too, but on an exact tie of two obstacles'
+    /// ranges), for any directions in any order, faster when many rays are near each other.
+    ///
+    /// The rays are grouped by direction (the cells of a cube map around `origin`, about
+    /// 5.6° across); the hierarchy is traversed once per group for the parts some ray of the
+    /// group may meet (the box of the group's directions against the parts' boxes,
+    /// [`Bvh::cull`]), nearest first, with what each part's exact test computes from the
+    /// origin alone worked out once; then each ray of the group tests only those parts, until
+    /// the next one's lower bound is past the ray's best hit. Fewer than [`BUNDLE_MIN`] rays
+    /// are cast one by one.
+    ///
+    /// # Panics
+    ///
+    /// If `out` is not as long as `dirs`.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use quadnav::math::Vec3;
+    /// use quadnav::world::{Motion, Obstacle, Primitive, RayScene, World};
+    ///
+    /// let wall = Obstacle::new("wall", vec![Primitive::Cuboid {
+    ///     center: Vec3::new(3.0, 0.0, 1.0), half: Vec3::new(0.1, 2.0, 1.0), yaw: 0.0 }],
+    ///     true, Motion::Static);
+    /// let world = World::new(vec![wall]);
+    /// let scene = RayScene::new(&world);
+    /// let o = Vec3::new(0.0, 0.0, 1.0);
+    /// let dirs: Vec<Vec3> = (0..100)
+    ///     .map(|k| Vec3::new(1.0, (k as f64 - 50.0) / 60.0, -0.2).normalize())
+    ///     .collect();
+    /// let mut out = vec![None; dirs.len()];
+    /// scene.cast_bundle(&world, o, &dirs, 10.0, 0.0, &mut out);
+    /// for (d, h) in dirs.iter().zip(&out) {
+    ///     assert_eq!(*h, scene.cast(&world, o, *d, 10.0, 0.0));
+    /// }
+    /// ```
+    pub fn cast_bundle(
+        &self,
+        world: &World,
+        origin: Vec3,
+        dirs: &[Vec3],
+        t_max: f64,
+        time: f64,
+        out: &mut [Option<RayHit>],
+    ) {
+        assert_eq!(dirs.len(), out.len(), "one hit per direction");
+        if dirs.len() < BUNDLE_MIN || self.parts.is_empty() {
+            for (d, h) in dirs.iter().zip(out.iter_mut()) {
+                *h = self.cast(world, origin, *d, t_max, time);
+            }
+            return;
+        }
+        // The rays by cube-map cell of their direction (a counting sort, stable).
+        let cells = 6 * CELLS * CELLS;
+        let mut start = vec![0u32; cells + 1];
+        let keys: Vec<u32> = dirs.iter().map(|&d| cube_cell(d)).collect();
+        for &k in &keys {
+            start[k as usize + 1] += 1;
+        }
+        for c in 0..cells {
+            start[c + 1] += start[c];
+        }
+        let mut order = vec![0u32; dirs.len()];
+        {
+            let mut next = start.clone();
+            for (i, &k) in keys.iter().enumerate() {
+                order[next[k as usize] as usize] = i as u32;
+                next[k as usize] += 1;
+            }
+        }
+        let ground_t = |d: Vec3| {
+            if self.ground && d.z < 0.0 && origin.z >= 0.0 {
+                let t = -origin.z / d.z;
+                if t < t_max {
+                    return Some(t);
+                }
+            }
+            None
+        };
+        let slack = |best: f64| best * 1.000_001 + 1e-6;
+        let mut culled: Vec<(f64, u32)> = Vec::new();
+        let mut cands: Vec<Candidate> = Vec::new();
+        for c in 0..cells {
+            let cell = &order[start[c] as usize..start[c + 1] as usize];
+            for group in cell.chunks(GROUP_MAX) {
+                // The box of the group's directions, and the farthest any ray of it looks.
+                let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
+                let mut bound = f64::NEG_INFINITY;
+                for &i in group {
+                    let d = dirs[i as usize];
+                    lo = lo.min(d);
+                    hi = hi.max(d);
+                    bound = bound.max(ground_t(d).unwrap_or(t_max));
+                }
+                culled.clear();
+                self.bvh.cull(origin, lo, hi, slack(bound), &mut culled);
+                culled.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+                cands.clear();
+                cands.extend(culled.iter().map(|&(lb, k)| {
+                    let p = &self.parts[k as usize];
+                    Candidate {
+                        lb,
+                        obstacle: p.obstacle,
+                        prep: Prepared::new(&p.prim, origin, p.cos_sin),
+                    }
+                }));
+                for &i in group {
+                    let dir = dirs[i as usize];
+                    let mut best = t_max;
+                    let mut hit = None;
+                    if let Some(t) = ground_t(dir) {
+                        best = t;
+                        hit = Some(RayHit { t, obstacle: None });
+                    }
+                    let ray = RayData::new(dir);
+                    for cand in &cands {
+                        if cand.lb > slack(best) {
+                            break;
+                        }
+                        if let Some(t) = cand.prep.cast(&ray, best) {
+                            if t < best {
+                                best = t;
+                                hit = Some(RayHit {
+                                    t,
+                                    obstacle: Some(cand.obstacle as usize),
+                                });
+                            }
+                        }
+                    }
+                    out[i as usize] = if self.moving.is_empty() {
+                        hit
+                    } else {
+                        self.cast_moving(world, origin, dir, time, best, hit)
+                    };
+                }
+            }
+        }
+    }
+}
+
+/// Fewest rays [`RayScene::cast_bundle`] casts as a bundle (fewer are cast one by one).
+pub const BUNDLE_MIN: usize = 32;
+
+/// Cells along each edge of a cube map face, grouping a bundle's rays by direction (16: cells
+/// of 5.6° at a face's centre, 2.8° at its edges).
+const CELLS: usize = 16;
+
+/// Most rays of one group of a bundle (a cell with more is split in runs of this many).
+const GROUP_MAX: usize = 32;
+
+/// The cube-map cell of a direction: the face of its largest component, then the two others
+/// over it, each in `CELLS` bins.
+#[inline]
+fn cube_cell(d: Vec3) -> u32 {
+    let a = d.abs();
+    let (face, u, v, m) = if a.x >= a.y && a.x >= a.z {
+        (u32::from(d.x < 0.0), d.y, d.z, a.x)
+    } else if a.y >= a.z {
+        (2 + u32::from(d.y < 0.0), d.x, d.z, a.y)
+    } else {
+        (4 + u32::from(d.z < 0.0), d.x, d.y, a.z)
+    };
+    // u / m and v / m in [−1, 1] (a zero or NaN direction: cell 0 of its face, any cell is
+    // correct, only slower).
+    let half = CELLS as f64 * 0.5;
+    let s = half / m;
+    let bin = |x: f64| ((x * s + half) as usize).min(CELLS - 1) as u32;
+    (face * CELLS as u32 + bin(v)) * CELLS as u32 + bin(u)
+}
+
+/// What a bundle's ray brings to the exact tests: its direction and what is computed of it
+/// alone.
+struct RayData {
+    d: Vec3,
+    /// `1 / d` per axis (unused where `d` is 0).
+    inv: [f64; 3],
+}
+
+impl RayData {
+    #[inline]
+    fn new(d: Vec3) -> RayData {
+        RayData {
+            d,
+            inv: [1.0 / d.x, 1.0 / d.y, 1.0 / d.z],
+        }
+    }
+}
+
+/// A part that a group of a bundle's rays may meet: the least `t` at which any of them
+/// enters its box (m), its obstacle, and its exact test prepared for the bundle's origin.
+struct Candidate<'a> {
+    lb: f64,
+    obstacle: u32,
+    prep: Prepared<'a>,
+}
+
+/// One slab of a prepared box: `−h − q`, `h − q` and whether `|q| ≤ h` (`q` the origin in the
+/// box frame, `h` the half extent), as [`slab`] computes them.
+#[derive(Clone, Copy)]
+struct PreparedSlab {
+    a: f64,
+    b: f64,
+    inside: bool,
+}
+
+impl PreparedSlab {
+    #[inline]
+    fn new(o: f64, h: f64) -> PreparedSlab {
+        PreparedSlab {
+            a: -h - o,
+            b: h - o,
+            inside: o.abs() <= h,
+        }
+    }
+
+    /// [`slab`] for a ray of direction component `d` (`inv` = `1 / d`).
+    #[inline]
+    fn cut(&self, d: f64, inv: f64, t0: &mut f64, t1: &mut f64) -> bool {
+        if d == 0.0 {
+            return self.inside;
+        }
+        let (a, b) = (self.a * inv, self.b * inv);
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        *t0 = t0.max(a);
+        *t1 = t1.min(b);
+        *t0 <= *t1
+    }
+}
+
+/// A static part's exact test ([`Primitive::ray_cast_fast`]) with everything that depends on
+/// the origin alone computed once: the same operations in the same order, so the same `t`
+/// to the bit.
+enum Prepared<'a> {
+    /// An unyawed box.
+    Box([PreparedSlab; 3]),
+    /// A yawed box: its slabs in the box frame and `(cos, sin)` of its yaw.
+    Yawed([PreparedSlab; 3], (f64, f64)),
+    Sphere {
+        w: Vec3,
+        cc: f64,
+    },
+    Cylinder {
+        w: Vec3,
+        z: PreparedSlab,
+        cc: f64,
+    },
+    Mesh(&'a super::TriMesh, Vec3),
+}
+
+impl<'a> Prepared<'a> {
+    #[inline]
+    fn new(p: &'a Primitive, o: Vec3, (c, s): (f64, f64)) -> Prepared<'a> {
+        match *p {
+            Primitive::Cuboid { center, half, .. } => {
+                let w = o - center - Vec3::ZERO;
+                if s == 0.0 && c == 1.0 {
+                    Prepared::Box([
+                        PreparedSlab::new(w.x, half.x),
+                        PreparedSlab::new(w.y, half.y),
+                        PreparedSlab::new(w.z, half.z),
+                    ])
+                } else {
+                    let q = Vec3::new(c * w.x + s * w.y, -s * w.x + c * w.y, w.z);
+                    Prepared::Yawed(
+                        [
+                            PreparedSlab::new(q.x, half.x),
+                            PreparedSlab::new(q.y, half.y),
+                            PreparedSlab::new(q.z, half.z),
+                        ],
+                        (c, s),
+                    )
+                }
+            }
+            Primitive::Sphere { center, radius } => {
+                let w = o - center - Vec3::ZERO;
+                Prepared::Sphere {
+                    w,
+                    cc: w.length_squared() - radius * radius,
+                }
+            }
+            Primitive::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                let w = o - center - Vec3::ZERO;
+                Prepared::Cylinder {
+                    w,
+                    z: PreparedSlab::new(w.z, half_height),
+                    cc: w.x * w.x + w.y * w.y - radius * radius,
+                }
+            }
+            Primitive::Mesh(ref m) => Prepared::Mesh(&m.shape, o - Vec3::ZERO),
+        }
+    }
+
+    /// [`Primitive::ray_cast_fast`] of the ray `ray` from the prepared origin.
+    #[inline]
+    fn cast(&self, ray: &RayData, t_max: f64) -> Option<f64> {
+        let d = ray.d;
+        match self {
+            Prepared::Box(sl) => {
+                let (mut t0, mut t1) = (0.0, t_max);
+                (sl[0].cut(d.x, ray.inv[0], &mut t0, &mut t1)
+                    && sl[1].cut(d.y, ray.inv[1], &mut t0, &mut t1)
+                    && sl[2].cut(d.z, ray.inv[2], &mut t0, &mut t1)
+                    && t0 < t_max)
+                    .then_some(t0)
+            }
+            Prepared::Yawed(sl, (c, s)) => {
+                let e = Vec3::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z);
+                let (mut t0, mut t1) = (0.0, t_max);
+                (sl[0].cut(e.x, 1.0 / e.x, &mut t0, &mut t1)
+                    && sl[1].cut(e.y, 1.0 / e.y, &mut t0, &mut t1)
+                    && sl[2].cut(e.z, ray.inv[2], &mut t0, &mut t1)
+                    && t0 < t_max)
+                    .then_some(t0)
+            }
+            Prepared::Sphere { w, cc } => {
+                let (w, cc) = (*w, *cc);
+                let b = w.dot(d);
+                if cc <= 0.0 {
+                    return Some(0.0);
+                }
+                if b >= 0.0 {
+                    return None;
+                }
+                let disc = b * b - cc;
+                if disc < 0.0 {
+                    return None;
+                }
+                let t = cc / (-b + disc.sqrt());
+                (t < t_max).then_some(t)
+            }
+            Prepared::Cylinder { w, z, cc } => {
+                let (w, cc) = (*w, *cc);
+                let (mut t0, mut t1) = (0.0, t_max);
+                if !z.cut(d.z, ray.inv[2], &mut t0, &mut t1) {
+                    return None;
+                }
+                let a = d.x * d.x + d.y * d.y;
+                let b = w.x * d.x + w.y * d.y;
+                if a == 0.0 {
+                    return (cc <= 0.0 && t0 < t_max).then_some(t0);
+                }
+                let disc = b * b - a * cc;
+                if disc < 0.0 {
+                    return None;
+                }
+                let r = disc.sqrt();
+                let (e0, e1) = if b <= 0.0 {
+                    let q = -b + r;
+                    (cc / q, q / a)
+                } else {
+                    let q = -b - r;
+                    (q / a, cc / q)
+                };
+                let (e0, e1) = if e0 <= e1 { (e0, e1) } else { (e1, e0) };
+                let (t0, t1) = (t0.max(e0), t1.min(e1));
+                (t0 <= t1 && t0 < t_max).then_some(t0)
+            }
+            Prepared::Mesh(m, o) => m.ray_cast(*o, d, t_max),
+        }
     }
 }
 
@@ -364,6 +746,118 @@ pub(crate) mod reference {
                         ties += 1;
                         if got.unwrap().t > 0.0 {
                             ties_beyond += 1;
+                        }
+                    }
+                }
+            }
+        }
+        (rays, hits, ties, ties_beyond)
+    }
+
+    /// Casts seeded bundles per world (with and without the ground) with
+    /// [`RayScene::cast_bundle`] and asserts each hit equals [`RayScene::cast`]'s of the ray
+    /// alone: the range to the bit, the obstacle too but on an exact tie of ranges. Bundles
+    /// of every kind: a depth camera's and a LiDAR's rays at random attitudes, random
+    /// directions (some along axes), narrow cones, from anywhere (inside obstacles too), at
+    /// random times. Returns `(rays, hits, ties, ties beyond range 0)`.
+    pub(crate) fn assert_bundles_match(
+        worlds: &[World],
+        seed: u64,
+        bundles: usize,
+    ) -> (usize, usize, usize, usize) {
+        use crate::math::{quat_from_rpy, Mat3};
+        use crate::perception::{DepthConfig, LidarConfig, RayPattern};
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let camera = RayPattern::depth(&DepthConfig::default()).dirs;
+        let lidar = RayPattern::lidar(&LidarConfig::default()).dirs;
+        let (mut rays, mut hits, mut ties, mut ties_beyond) = (0, 0, 0, 0);
+        for world in worlds {
+            let (lo, hi) = world.obstacles.iter().fold(
+                (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY)),
+                |(lo, hi), o| {
+                    (
+                        lo.min(o.bound_center - Vec3::splat(o.bound_radius)),
+                        hi.max(o.bound_center + Vec3::splat(o.bound_radius)),
+                    )
+                },
+            );
+            for scene in [RayScene::new(world), RayScene::new(world).without_ground()] {
+                for b in 0..bundles {
+                    // WHEN a bundle of rays is cast from one origin anywhere (inside
+                    // obstacles too): a camera's or a LiDAR's at any attitude, random
+                    // directions (some along axes, some exactly so), a narrow cone
+                    let mut o = Vec3::new(
+                        rng.random_range(lo.x - 1.0..hi.x + 1.0),
+                        rng.random_range(lo.y - 1.0..hi.y + 1.0),
+                        rng.random_range(-0.5..hi.z.max(1.0) + 1.0),
+                    );
+                    if b % 7 == 3 {
+                        // On an obstacle's centre (inside it, or on its surface).
+                        let ob = &world.obstacles[b % world.obstacles.len()];
+                        o = ob.bound_center;
+                    }
+                    let rot = Mat3::from_quat(quat_from_rpy(
+                        rng.random_range(-0.5..0.5),
+                        rng.random_range(-0.8..0.8),
+                        rng.random_range(-3.2..3.2),
+                    ));
+                    let random = |rng: &mut rand_chacha::ChaCha8Rng| {
+                        Vec3::new(
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                        )
+                        .normalize_or(Vec3::X)
+                    };
+                    let dirs: Vec<Vec3> = match b % 5 {
+                        0 => camera.iter().map(|d| rot * *d).collect(),
+                        1 => lidar.iter().map(|d| rot * *d).collect(),
+                        2 => (0..rng.random_range(1..600))
+                            .map(|k| {
+                                let d = random(&mut rng);
+                                match k % 11 {
+                                    0 => Vec3::new(d.x, 0.0, 0.0).normalize_or(Vec3::X),
+                                    1 => Vec3::new(0.0, -0.0, d.z).normalize_or(-Vec3::Z),
+                                    2 => Vec3::new(d.x, d.y, 0.0).normalize_or(Vec3::Y),
+                                    3 => [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z]
+                                        [k % 6],
+                                    _ => d,
+                                }
+                            })
+                            .collect(),
+                        3 => {
+                            let axis = random(&mut rng);
+                            let w = rng.random_range(0.0..0.2);
+                            (0..rng.random_range(20..400))
+                                .map(|_| (axis + random(&mut rng) * w).normalize_or(axis))
+                                .collect()
+                        }
+                        _ => (0..rng.random_range(30..300))
+                            .map(|_| random(&mut rng))
+                            .collect(),
+                    };
+                    let t_max = [10.0, 1e3, f64::INFINITY, 2.5][b % 4];
+                    let time = rng.random_range(0.0..2.0);
+                    let mut got = vec![None; dirs.len()];
+                    scene.cast_bundle(world, o, &dirs, t_max, time, &mut got);
+                    for (d, got) in dirs.iter().zip(&got) {
+                        let want = scene.cast(world, o, *d, t_max, time);
+                        // THEN every range is the ray's own cast's to the bit, and so is
+                        // what was hit (another obstacle only on an exact tie of ranges)
+                        rays += 1;
+                        let bits = |h: Option<RayHit>| h.map(|h| h.t.to_bits());
+                        assert_eq!(bits(*got), bits(want), "{o} {d} {t_max} {time}");
+                        let (g, w) = (got.map(|h| h.obstacle), want.map(|h| h.obstacle));
+                        assert_eq!(g.map(|g| g.is_some()), w.map(|w| w.is_some()), "{o} {d}");
+                        if got.is_some() {
+                            hits += 1;
+                        }
+                        if g != w {
+                            ties += 1;
+                            if got.unwrap().t > 0.0 {
+                                ties_beyond += 1;
+                            }
                         }
                     }
                 }
@@ -700,6 +1194,50 @@ mod tests {
         clutter.obstacles.extend(extra);
         let clutter = World::new(clutter.obstacles);
         vec![clutter]
+    }
+
+    #[test]
+    fn given_bundles_of_rays_from_one_origin_then_every_hit_is_the_rays_own_cast_to_the_bit() {
+        // GIVEN worlds of every primitive kind, meshes and moving obstacles (the built-in
+        // scenes are checked the same way in `scene`'s tests)
+        // WHEN bundles of rays (cameras, LiDARs, random, cones) are cast from one origin THEN
+        // every range is the ray's own cast's to the bit
+        let (rays, hits, ties, ties_beyond) = reference::assert_bundles_match(&worlds(), 34, 200);
+        // AND many rays hit something, and ties of two obstacles at one range are rare but
+        // at range 0 (whole bundles start on an obstacle's centre, some inside two of the
+        // clutter's overlapping parts: 25 201 of these 759 573 rays; none beyond)
+        assert!(rays > 200_000 && hits > rays / 4, "{hits} of {rays}");
+        assert!(
+            ties < rays / 20 && ties_beyond < rays / 10_000,
+            "{ties} ties ({ties_beyond} beyond 0) of {rays}"
+        );
+    }
+
+    #[test]
+    fn given_a_bundle_and_a_scene_without_parts_then_it_is_cast_ray_by_ray() {
+        // GIVEN an empty world, and a world with only a moving obstacle
+        let empty = World::new(Vec::new());
+        let mut moving = clutter();
+        moving.obstacles.retain(|o| o.motion.is_moving());
+        let moving = World::new(moving.obstacles);
+        assert!(!moving.obstacles.is_empty());
+        for world in [empty, moving] {
+            let scene = RayScene::new(&world);
+            let dirs: Vec<Vec3> = (0..100)
+                .map(|k| {
+                    Vec3::new((k as f64 * 0.7).cos(), (k as f64 * 0.7).sin(), -0.3).normalize()
+                })
+                .collect();
+            let mut out = vec![None; dirs.len()];
+            // WHEN the bundle is cast THEN each hit is the ray's own
+            scene.cast_bundle(&world, Vec3::new(5.0, 4.0, 1.0), &dirs, 50.0, 0.7, &mut out);
+            for (d, h) in dirs.iter().zip(&out) {
+                assert_eq!(
+                    *h,
+                    scene.cast(&world, Vec3::new(5.0, 4.0, 1.0), *d, 50.0, 0.7)
+                );
+            }
+        }
     }
 
     #[test]
