@@ -505,22 +505,13 @@ impl Bvh {
     }
 
     /// The items a ray from `origin` whose direction lies in the box `[dlo, dhi]` may meet at
-    /// `t ≤ t_bound` (m, along a unit direction), each with a lower bound on where any such ray
-    /// enters its box (m): pushed onto `out` as `(bound, item)`, in no particular order.
+    /// `t ≤ t_bound` (m, along a unit direction), each with its box: pushed onto `out`, in no
+    /// particular order.
     ///
-    /// The test is the slab test over an interval of directions (for each axis, some `t` with
-    /// `t·dlo ≤ hi − o` and `t·dhi ≥ lo − o`), exact for the box of directions and so
-    /// conservative for any set of rays inside it, on the same padded boxes as [`Bvh::cast`]:
-    /// every item [`Bvh::cast`] could report for one of those rays is among them, and the
-    /// bound is at most its hit `t`.
-    pub fn cull(
-        &self,
-        origin: Vec3,
-        dlo: Vec3,
-        dhi: Vec3,
-        t_bound: f64,
-        out: &mut Vec<(f64, u32)>,
-    ) {
+    /// The test is the slab test over an interval of directions ([`interval_entry`]) on the
+    /// same padded boxes as [`Bvh::cast`]: every item [`Bvh::cast`] could report for one of
+    /// those rays is among them.
+    pub(crate) fn cull(&self, origin: Vec3, dirs: &DirBox, t_bound: f64, out: &mut Vec<Culled>) {
         if self.wide.is_empty() {
             debug_assert!(
                 self.nodes.is_empty(),
@@ -529,7 +520,6 @@ impl Bvh {
             return;
         }
         let o = [origin.x, origin.y, origin.z];
-        let (dlo, dhi) = ([dlo.x, dlo.y, dlo.z], [dhi.x, dhi.y, dhi.z]);
         let mut stack = [0u32; 64];
         let mut spill: Vec<u32> = Vec::new();
         let mut sp = 1usize;
@@ -543,38 +533,23 @@ impl Bvh {
                 break;
             };
             let node = &self.wide[index as usize];
-            'slot: for i in 0..4 {
+            for i in 0..4 {
                 if node.lo[0][i] > node.hi[0][i] {
                     // An unused slot.
                     continue;
                 }
-                let (mut t0, mut t1) = (0.0f64, t_bound);
-                for k in 0..3 {
-                    let l = f64::from(node.lo[k][i]) - o[k];
-                    let h = f64::from(node.hi[k][i]) - o[k];
-                    // Some direction of the box with t·d_k ≤ h: t·dlo_k ≤ h.
-                    if dlo[k] > 0.0 {
-                        t1 = t1.min(h / dlo[k]);
-                    } else if dlo[k] < 0.0 {
-                        t0 = t0.max(h / dlo[k]);
-                    } else if h < 0.0 {
-                        continue 'slot;
-                    }
-                    // And with t·d_k ≥ l: t·dhi_k ≥ l.
-                    if dhi[k] > 0.0 {
-                        t0 = t0.max(l / dhi[k]);
-                    } else if dhi[k] < 0.0 {
-                        t1 = t1.min(l / dhi[k]);
-                    } else if l > 0.0 {
-                        continue 'slot;
-                    }
-                }
-                if t0 > t1 {
+                let l = [0, 1, 2].map(|k| f64::from(node.lo[k][i]) - o[k]);
+                let h = [0, 1, 2].map(|k| f64::from(node.hi[k][i]) - o[k]);
+                if interval_entry(l, h, dirs, t_bound).is_none() {
                     continue;
                 }
                 let code = node.child[i];
                 if code & LEAF != 0 {
-                    out.push((t0, self.order[(code & !LEAF) as usize]));
+                    out.push(Culled {
+                        item: self.order[(code & !LEAF) as usize],
+                        l,
+                        h,
+                    });
                 } else if sp < stack.len() {
                     stack[sp] = code;
                     sp += 1;
@@ -743,6 +718,66 @@ impl Bvh {
         }
         found
     }
+}
+
+/// An item of [`Bvh::cull`]: the item and its padded box less the rays' origin (m).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Culled {
+    pub(crate) item: u32,
+    pub(crate) l: [f64; 3],
+    pub(crate) h: [f64; 3],
+}
+
+/// A box of ray directions `[lo, hi]` (each a unit vector's components) with the inverses
+/// [`interval_entry`] multiplies by.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DirBox {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    inv_lo: [f64; 3],
+    inv_hi: [f64; 3],
+}
+
+impl DirBox {
+    /// The box `[lo, hi]` of directions.
+    pub(crate) fn new(lo: Vec3, hi: Vec3) -> DirBox {
+        let (lo, hi) = ([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z]);
+        DirBox {
+            lo,
+            hi,
+            inv_lo: lo.map(|x| 1.0 / x),
+            inv_hi: hi.map(|x| 1.0 / x),
+        }
+    }
+}
+
+/// The least `t` in `[0, t_bound]` (m) at which some ray from the origin with a direction in
+/// `dirs` is in the box `[l, h]` (given less the origin, m), if any: for each axis, `t·lo ≤ h`
+/// and `t·hi ≥ l`, exact for the box of directions and so conservative for any rays in it.
+/// Products by the directions' inverses in place of quotients: an error of an ulp or two,
+/// far inside the boxes' padding (a relative 1e-6 plus 1e-6 m).
+#[inline]
+pub(crate) fn interval_entry(l: [f64; 3], h: [f64; 3], dirs: &DirBox, t_bound: f64) -> Option<f64> {
+    let (mut t0, mut t1) = (0.0f64, t_bound);
+    for k in 0..3 {
+        // Some direction of the box with t·d_k ≤ h: t·lo_k ≤ h.
+        if dirs.lo[k] > 0.0 {
+            t1 = t1.min(h[k] * dirs.inv_lo[k]);
+        } else if dirs.lo[k] < 0.0 {
+            t0 = t0.max(h[k] * dirs.inv_lo[k]);
+        } else if h[k] < 0.0 {
+            return None;
+        }
+        // And with t·d_k ≥ l: t·hi_k ≥ l.
+        if dirs.hi[k] > 0.0 {
+            t0 = t0.max(l[k] * dirs.inv_hi[k]);
+        } else if dirs.hi[k] < 0.0 {
+            t1 = t1.min(l[k] * dirs.inv_hi[k]);
+        } else if l[k] > 0.0 {
+            return None;
+        }
+    }
+    (t0 <= t1).then_some(t0)
 }
 
 /// Distance (m) from `p` to the box `[lo, hi]` (0 inside).

@@ -591,6 +591,35 @@ impl TriMesh {
             .map(|(t, _)| t)
     }
 
+    /// The triangles some ray from `origin` (in the mesh's frame at rest, m) with a direction
+    /// in `dirs` may meet at `t ≤ t_bound` (m), onto `out` ([`Bvh::cull`]; items are the
+    /// triangles of [`TriMesh::prepare_triangle`]).
+    pub(crate) fn cull(
+        &self,
+        origin: Vec3,
+        dirs: &super::bvh::DirBox,
+        t_bound: f64,
+        out: &mut Vec<super::bvh::Culled>,
+    ) {
+        self.bvh.cull(origin, dirs, t_bound, out);
+    }
+
+    /// Triangle `i` (an item of [`TriMesh::cull`]) with what its ray test computes from the
+    /// origin `o` (m) alone worked out.
+    #[inline]
+    pub(crate) fn prepare_triangle(&self, i: u32, o: Vec3) -> PreparedTriangle {
+        let [a, e1, e2] = self.ray[i as usize];
+        let s = o - a;
+        let q = s.cross(e1);
+        PreparedTriangle {
+            e1,
+            e2,
+            s,
+            q,
+            e2q: e2.dot(q),
+        }
+    }
+
     /// Distance (m) from a box (half extents `half`, centre `pos`, attitude `rot`, in the
     /// mesh's frame at rest) to the mesh; `centre` is the mesh's signed distance at `pos`.
     ///
@@ -679,6 +708,42 @@ fn ray_edges(o: Vec3, d: Vec3, [a, e1, e2]: &[Vec3; 3], t_max: f64) -> Option<f6
     }
     let t = e2.dot(q) * inv;
     (t >= 0.0 && t < t_max).then_some(t)
+}
+
+/// One triangle's ray test from a fixed origin ([`TriMesh::prepare_triangle`]): its edges,
+/// the origin less its first vertex `s`, `q = s × e1` and `e2 · q`, as `ray_edges` computes
+/// them, so the same `t` to the bit.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PreparedTriangle {
+    e1: Vec3,
+    e2: Vec3,
+    s: Vec3,
+    q: Vec3,
+    e2q: f64,
+}
+
+impl PreparedTriangle {
+    /// `ray_edges` of the ray of direction `d` (unit) from the prepared origin: `t` in
+    /// `[0, t_max)` (m) of the hit, either side.
+    #[inline]
+    pub(crate) fn cast(&self, d: Vec3, t_max: f64) -> Option<f64> {
+        let p = d.cross(self.e2);
+        let det = self.e1.dot(p);
+        if det.abs() < 1e-300 {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let u = self.s.dot(p) * inv;
+        if !(0.0..=1.0).contains(&u) {
+            return None;
+        }
+        let v = d.dot(self.q) * inv;
+        if v < 0.0 || u + v > 1.0 {
+            return None;
+        }
+        let t = self.e2q * inv;
+        (t >= 0.0 && t < t_max).then_some(t)
+    }
 }
 
 /// Where a mesh obstacle's triangles came from, so that a scene can be written back.

@@ -7,7 +7,8 @@
 //! [`Bvh`]; moving obstacles are tested by their bounding sphere and then part by part at
 //! their displacement of the instant; the ground z = 0 is a plane.
 
-use super::bvh::Bvh;
+use super::bvh::{interval_entry, Bvh, Culled, DirBox};
+use super::mesh::PreparedTriangle;
 use super::{Primitive, World};
 use crate::math::Vec3;
 
@@ -320,12 +321,15 @@ impl RayScene {
     /// ranges), for any directions in any order, faster when many rays are near each other.
     ///
     /// The rays are grouped by direction (the cells of a cube map around `origin`, about
-    /// 5.6° across); the hierarchy is traversed once per group for the parts some ray of the
-    /// group may meet (the box of the group's directions against the parts' boxes,
-    /// [`Bvh::cull`]), nearest first, with what each part's exact test computes from the
-    /// origin alone worked out once; then each ray of the group tests only those parts, until
-    /// the next one's lower bound is past the ray's best hit. Fewer than [`BUNDLE_MIN`] rays
-    /// are cast one by one.
+    /// 5.6° across, at most 32 rays a group) and the cells in blocks of 4 × 4. The hierarchy
+    /// is traversed once per block for the parts some ray of the block may meet (the box of
+    /// the block's directions against the parts' padded boxes, an interval slab test; a
+    /// mesh's triangles likewise through its own hierarchy), with what each part's exact
+    /// test computes from the origin alone worked out once (the same operations, so the same
+    /// ranges); each group takes those its own box of directions may meet, with a lower
+    /// bound on their entry, nearest first; each ray of the group then tests only those,
+    /// until the next one's bound is past its best hit. Fewer than [`BUNDLE_MIN`] rays are
+    /// cast one by one.
     ///
     /// # Panics
     ///
@@ -368,14 +372,24 @@ impl RayScene {
             }
             return;
         }
-        // The rays by cube-map cell of their direction (a counting sort, stable).
+        // The rays by cube-map cell of their direction (a counting sort, stable), the cells
+        // of a block of 4 x 4 consecutive; a last cell for directions not finite.
         let cells = 6 * CELLS * CELLS;
-        let mut start = vec![0u32; cells + 1];
-        let keys: Vec<u32> = dirs.iter().map(|&d| cube_cell(d)).collect();
+        let mut start = vec![0u32; cells + 2];
+        let keys: Vec<u32> = dirs
+            .iter()
+            .map(|&d| {
+                if d.is_finite() {
+                    cube_cell(d)
+                } else {
+                    cells as u32
+                }
+            })
+            .collect();
         for &k in &keys {
             start[k as usize + 1] += 1;
         }
-        for c in 0..cells {
+        for c in 0..=cells {
             start[c + 1] += start[c];
         }
         let mut order = vec![0u32; dirs.len()];
@@ -386,61 +400,118 @@ impl RayScene {
                 next[k as usize] += 1;
             }
         }
+        for &i in &order[start[cells] as usize..] {
+            out[i as usize] = self.cast(world, origin, dirs[i as usize], t_max, time);
+        }
+        let ground = self.ground && origin.z >= 0.0;
+        // The best hit before any part (m), and the ground's if it is that.
         let ground_t = |d: Vec3| {
-            if self.ground && d.z < 0.0 && origin.z >= 0.0 {
+            if ground && d.z < 0.0 {
                 let t = -origin.z / d.z;
                 if t < t_max {
-                    return Some(t);
+                    return (t, Some(RayHit { t, obstacle: None }));
                 }
             }
-            None
+            (t_max, None)
         };
         let slack = |best: f64| best * 1.000_001 + 1e-6;
-        let mut culled: Vec<(f64, u32)> = Vec::new();
-        let mut cands: Vec<Candidate> = Vec::new();
-        for c in 0..cells {
-            let cell = &order[start[c] as usize..start[c + 1] as usize];
-            for group in cell.chunks(GROUP_MAX) {
-                // The box of the group's directions, and the farthest any ray of it looks.
-                let (mut lo, mut hi) = (Vec3::splat(f64::INFINITY), Vec3::splat(f64::NEG_INFINITY));
-                let mut bound = f64::NEG_INFINITY;
-                for &i in group {
-                    let d = dirs[i as usize];
-                    lo = lo.min(d);
-                    hi = hi.max(d);
-                    bound = bound.max(ground_t(d).unwrap_or(t_max));
-                }
-                culled.clear();
-                self.bvh.cull(origin, lo, hi, slack(bound), &mut culled);
-                culled.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-                cands.clear();
-                cands.extend(culled.iter().map(|&(lb, k)| {
-                    let p = &self.parts[k as usize];
-                    Candidate {
-                        lb,
-                        obstacle: p.obstacle,
-                        prep: Prepared::new(&p.prim, origin, p.cos_sin),
+        let o = origin - Vec3::ZERO;
+        let mut culled: Vec<Culled> = Vec::new();
+        let mut tris: Vec<Culled> = Vec::new();
+        let mut items: Vec<Item> = Vec::new();
+        let mut cands: Vec<(f64, u32)> = Vec::new();
+        // The groups of a block: their rays, the box of their directions (lo, hi) and the
+        // farthest any of them looks (m).
+        let mut groups: Vec<(&[u32], Vec3, Vec3, f64)> = Vec::new();
+        for c0 in (0..cells).step_by(BLOCK_CELLS) {
+            if start[c0] == start[c0 + BLOCK_CELLS] {
+                continue;
+            }
+            groups.clear();
+            let (mut block_lo, mut block_hi) =
+                (Vec3::splat(f64::INFINITY), -Vec3::splat(f64::INFINITY));
+            let mut block_bound = f64::NEG_INFINITY;
+            for c in c0..c0 + BLOCK_CELLS {
+                let cell = &order[start[c] as usize..start[c + 1] as usize];
+                for group in cell.chunks(GROUP_MAX) {
+                    let (mut lo, mut hi) = (dirs[group[0] as usize], dirs[group[0] as usize]);
+                    let mut bound = f64::NEG_INFINITY;
+                    for &i in group {
+                        let d = dirs[i as usize];
+                        lo = Vec3::new(
+                            if d.x < lo.x { d.x } else { lo.x },
+                            if d.y < lo.y { d.y } else { lo.y },
+                            if d.z < lo.z { d.z } else { lo.z },
+                        );
+                        hi = Vec3::new(
+                            if d.x > hi.x { d.x } else { hi.x },
+                            if d.y > hi.y { d.y } else { hi.y },
+                            if d.z > hi.z { d.z } else { hi.z },
+                        );
+                        let t = ground_t(d).0;
+                        bound = if t > bound { t } else { bound };
                     }
-                }));
+                    block_lo = block_lo.min(lo);
+                    block_hi = block_hi.max(hi);
+                    block_bound = block_bound.max(bound);
+                    groups.push((group, lo, hi, slack(bound)));
+                }
+            }
+            // The block's parts (a mesh's triangles, unless too many), from the hierarchy.
+            let dirs_box = DirBox::new(block_lo, block_hi);
+            let bound = slack(block_bound);
+            culled.clear();
+            self.bvh.cull(origin, &dirs_box, bound, &mut culled);
+            items.clear();
+            for c in &culled {
+                let p = &self.parts[c.item as usize];
+                if let Primitive::Mesh(m) = &p.prim {
+                    tris.clear();
+                    m.shape.cull(o, &dirs_box, bound, &mut tris);
+                    if tris.len() <= MESH_TRIANGLES_MAX {
+                        items.extend(tris.iter().map(|t| Item {
+                            l: t.l,
+                            h: t.h,
+                            obstacle: p.obstacle,
+                            prep: Prepared::Triangle(m.shape.prepare_triangle(t.item, o)),
+                        }));
+                        continue;
+                    }
+                }
+                items.push(Item {
+                    l: c.l,
+                    h: c.h,
+                    obstacle: p.obstacle,
+                    prep: Prepared::new(&p.prim, origin, p.cos_sin),
+                });
+            }
+            for &(group, lo, hi, bound) in &groups {
+                // The group's candidates among the block's, nearest bound first.
+                let dirs_box = DirBox::new(lo, hi);
+                cands.clear();
+                for (k, it) in items.iter().enumerate() {
+                    if let Some(t) = interval_entry(it.l, it.h, &dirs_box, bound) {
+                        cands.push((t, k as u32));
+                    }
+                }
+                cands.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
                 for &i in group {
                     let dir = dirs[i as usize];
-                    let mut best = t_max;
-                    let mut hit = None;
-                    if let Some(t) = ground_t(dir) {
-                        best = t;
-                        hit = Some(RayHit { t, obstacle: None });
-                    }
+                    let (mut best, mut hit) = ground_t(dir);
+                    let mut limit = slack(best);
                     let ray = RayData::new(dir);
-                    for cand in &cands {
-                        if cand.lb > slack(best) {
+                    for &(lb, k) in &cands {
+                        if lb > limit {
                             break;
                         }
-                        if let Some(t) = cand.prep.cast(&ray, best) {
+                        let it = &items[k as usize];
+                        if let Some(t) = it.prep.cast(&ray, best) {
                             if t < best {
                                 best = t;
+                                limit = slack(best);
                                 hit = Some(RayHit {
                                     t,
-                                    obstacle: Some(cand.obstacle as usize),
+                                    obstacle: Some(it.obstacle as usize),
                                 });
                             }
                         }
@@ -460,14 +531,23 @@ impl RayScene {
 pub const BUNDLE_MIN: usize = 32;
 
 /// Cells along each edge of a cube map face, grouping a bundle's rays by direction (16: cells
-/// of 5.6° at a face's centre, 2.8° at its edges).
+/// of 5.6° at a face's centre, 2.8° at its edges), in blocks of 4 × 4.
 const CELLS: usize = 16;
+
+/// Cells of a block (4 × 4): the hierarchy is traversed once per block, and each group of the
+/// block picks its candidates among the block's.
+const BLOCK_CELLS: usize = 16;
 
 /// Most rays of one group of a bundle (a cell with more is split in runs of this many).
 const GROUP_MAX: usize = 32;
 
+/// Most triangles of a mesh a block's rays may meet for them to be candidates one by one
+/// (with more, the mesh is one candidate cast through its own hierarchy ray by ray).
+const MESH_TRIANGLES_MAX: usize = 256;
+
 /// The cube-map cell of a direction: the face of its largest component, then the two others
-/// over it, each in `CELLS` bins.
+/// over it, each in `CELLS` bins, numbered block by block (4 × 4 cells) so that a block's
+/// cells are consecutive.
 #[inline]
 fn cube_cell(d: Vec3) -> u32 {
     let a = d.abs();
@@ -478,12 +558,24 @@ fn cube_cell(d: Vec3) -> u32 {
     } else {
         (4 + u32::from(d.z < 0.0), d.x, d.y, a.z)
     };
-    // u / m and v / m in [−1, 1] (a zero or NaN direction: cell 0 of its face, any cell is
+    // u / m and v / m in [−1, 1] (a zero direction: some cell of its face; any cell is
     // correct, only slower).
     let half = CELLS as f64 * 0.5;
     let s = half / m;
-    let bin = |x: f64| ((x * s + half) as usize).min(CELLS - 1) as u32;
-    (face * CELLS as u32 + bin(v)) * CELLS as u32 + bin(u)
+    // (x · s + half in [0, CELLS]: truncated, a negative rounding error to 0.)
+    let bin = |x: f64| ((x * s + half) as i32 as u32).min(CELLS as u32 - 1);
+    let (iu, iv) = (bin(u), bin(v));
+    (face << 8) | ((iv >> 2) << 6) | ((iu >> 2) << 4) | ((iv & 3) << 2) | (iu & 3)
+}
+
+/// A part (or a mesh's triangle) that some ray of a bundle's block may meet: its padded box
+/// less the origin (m, as [`Bvh::cull`] gives it), its obstacle, and its exact test prepared
+/// for the origin.
+struct Item<'a> {
+    l: [f64; 3],
+    h: [f64; 3],
+    obstacle: u32,
+    prep: Prepared<'a>,
 }
 
 /// What a bundle's ray brings to the exact tests: its direction and what is computed of it
@@ -502,14 +594,6 @@ impl RayData {
             inv: [1.0 / d.x, 1.0 / d.y, 1.0 / d.z],
         }
     }
-}
-
-/// A part that a group of a bundle's rays may meet: the least `t` at which any of them
-/// enters its box (m), its obstacle, and its exact test prepared for the bundle's origin.
-struct Candidate<'a> {
-    lb: f64,
-    obstacle: u32,
-    prep: Prepared<'a>,
 }
 
 /// One slab of a prepared box: `−h − q`, `h − q` and whether `|q| ≤ h` (`q` the origin in the
@@ -562,7 +646,10 @@ enum Prepared<'a> {
         z: PreparedSlab,
         cc: f64,
     },
+    /// A mesh, cast through its hierarchy.
     Mesh(&'a super::TriMesh, Vec3),
+    /// One triangle of a mesh.
+    Triangle(PreparedTriangle),
 }
 
 impl<'a> Prepared<'a> {
@@ -678,6 +765,7 @@ impl<'a> Prepared<'a> {
                 (t0 <= t1 && t0 < t_max).then_some(t0)
             }
             Prepared::Mesh(m, o) => m.ray_cast(*o, d, t_max),
+            Prepared::Triangle(tri) => tri.cast(d, t_max),
         }
     }
 }
@@ -822,6 +910,8 @@ pub(crate) mod reference {
                                     2 => Vec3::new(d.x, d.y, 0.0).normalize_or(Vec3::Y),
                                     3 => [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z]
                                         [k % 6],
+                                    // Not a direction: cast alone, whatever it gives.
+                                    4 if k % 7 == 0 => Vec3::new(f64::NAN, d.y, d.z),
                                     _ => d,
                                 }
                             })
