@@ -669,7 +669,7 @@ mod raycast_tests {
         );
         // AND bundles of rays from one origin (cameras, LiDARs, random) give every ray's own
         // cast to the bit; ties at range 0 from bundles cast from an obstacle's centre inside
-        // overlapping walls (19 124 of these 910 669 rays), a few beyond (7: faces that touch)
+        // overlapping walls (19 125 of these 910 669 rays), a few beyond (8: faces that touch)
         let (rays, hits, ties, beyond) =
             crate::world::raycast::reference::assert_bundles_match(&worlds, 35, 60);
         assert!(hits > rays / 4, "{hits} of {rays}");

@@ -320,8 +320,8 @@ impl RayScene {
     /// alone (every range to the bit; the obstacle too, but on an exact tie of two obstacles'
     /// ranges), for any directions in any order, faster when many rays are near each other.
     ///
-    /// The rays are grouped by direction (the cells of a cube map around `origin`, about
-    /// 5.6° across, at most 32 rays a group) and the cells in blocks of 4 × 4. The hierarchy
+    /// The rays are grouped by direction (the cells of a cube map around `origin`, 5° to 10°
+    /// across, at most 64 rays a group) and the cells in blocks of 4 × 4. The hierarchy
     /// is traversed once per block for the parts some ray of the block may meet (the box of
     /// the block's directions against the parts' padded boxes, an interval slab test; a
     /// mesh's triangles likewise through its own hierarchy), with what each part's exact
@@ -530,16 +530,18 @@ impl RayScene {
 /// Fewest rays [`RayScene::cast_bundle`] casts as a bundle (fewer are cast one by one).
 pub const BUNDLE_MIN: usize = 32;
 
-/// Cells along each edge of a cube map face, grouping a bundle's rays by direction (16: cells
-/// of 5.6° at a face's centre, 2.8° at its edges), in blocks of 4 × 4.
-const CELLS: usize = 16;
+/// Cells along each edge of a cube map face, grouping a bundle's rays by direction (12: cells
+/// of 9.5° at a face's centre, 5.2° at its edges), in blocks of 4 × 4 (12 and 64 rays a
+/// group took the fewest instructions per ray of 8 to 32 cells and 16 to 128 rays, on the
+/// office's primitives and triangles, `raycast_bench`).
+const CELLS: usize = 12;
 
 /// Cells of a block (4 × 4): the hierarchy is traversed once per block, and each group of the
 /// block picks its candidates among the block's.
 const BLOCK_CELLS: usize = 16;
 
 /// Most rays of one group of a bundle (a cell with more is split in runs of this many).
-const GROUP_MAX: usize = 32;
+const GROUP_MAX: usize = 64;
 
 /// Most triangles of a mesh a block's rays may meet for them to be candidates one by one
 /// (with more, the mesh is one candidate cast through its own hierarchy ray by ray).
@@ -565,7 +567,8 @@ fn cube_cell(d: Vec3) -> u32 {
     // (x · s + half in [0, CELLS]: truncated, a negative rounding error to 0.)
     let bin = |x: f64| ((x * s + half) as i32 as u32).min(CELLS as u32 - 1);
     let (iu, iv) = (bin(u), bin(v));
-    (face << 8) | ((iv >> 2) << 6) | ((iu >> 2) << 4) | ((iv & 3) << 2) | (iu & 3)
+    let blocks = CELLS as u32 / 4;
+    face * (CELLS * CELLS) as u32 + ((iv / 4) * blocks + iu / 4) * 16 + (iv % 4) * 4 + iu % 4
 }
 
 /// A part (or a mesh's triangle) that some ray of a bundle's block may meet: its padded box
