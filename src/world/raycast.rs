@@ -1307,6 +1307,60 @@ mod tests {
     }
 
     #[test]
+    fn given_a_fine_mesh_filling_the_view_then_the_bundle_casts_it_whole_to_the_bit() {
+        // GIVEN a sphere of 128 x 64 segments (16 384 triangles, more than a block takes one
+        // by one) and a box beside it
+        use crate::world::mesh::{triangulate, Mesh, MeshSource, TriMesh};
+        use crate::world::{Motion, Obstacle};
+        use std::sync::Arc;
+        let (v, t) = triangulate(
+            &Primitive::Sphere {
+                center: Vec3::new(3.0, 0.0, 1.5),
+                radius: 1.2,
+            },
+            128,
+        );
+        assert!(t.len() > 8 * MESH_TRIANGLES_MAX);
+        let mesh = Primitive::Mesh(Arc::new(Mesh {
+            source: MeshSource::Inline,
+            shape: TriMesh::new(&v, &t, 1_000_000).unwrap(),
+        }));
+        let wall = Primitive::Cuboid {
+            center: Vec3::new(6.0, 0.0, 1.5),
+            half: Vec3::new(0.1, 3.0, 1.5),
+            yaw: 0.0,
+        };
+        let world = World::new(vec![
+            Obstacle::new("ball", vec![mesh], true, Motion::Static),
+            Obstacle::new("wall", vec![wall], true, Motion::Static),
+        ]);
+        let scene = RayScene::new(&world);
+        let camera = crate::perception::RayPattern::depth(&Default::default()).dirs;
+        let mut hits = 0;
+        for (k, o) in [Vec3::new(0.5, 0.3, 1.4), Vec3::new(1.6, -0.2, 1.6)]
+            .into_iter()
+            .enumerate()
+        {
+            // WHEN a camera's rays are cast as a bundle from near the sphere, looking at it
+            let mut out = vec![None; camera.len()];
+            scene.cast_bundle(&world, o, &camera, 20.0, 0.0, &mut out);
+            for (d, h) in camera.iter().zip(&out) {
+                // THEN every hit is the ray's own cast's, to the bit
+                let want = scene.cast(&world, o, *d, 20.0, 0.0);
+                assert_eq!(
+                    h.map(|h| h.t.to_bits()),
+                    want.map(|h| h.t.to_bits()),
+                    "{k} {d}"
+                );
+                assert_eq!(h.map(|h| h.obstacle), want.map(|h| h.obstacle), "{k} {d}");
+                hits += usize::from(h.is_some_and(|h| h.obstacle == Some(0)));
+            }
+        }
+        // AND many rays met the sphere
+        assert!(hits > camera.len() / 2, "{hits}");
+    }
+
+    #[test]
     fn given_a_bundle_and_a_scene_without_parts_then_it_is_cast_ray_by_ray() {
         // GIVEN an empty world, and a world with only a moving obstacle
         let empty = World::new(Vec::new());
