@@ -273,6 +273,9 @@ impl RayScene {
                 obstacle: Some(self.parts[k as usize].obstacle as usize),
             });
         }
+        if self.moving.is_empty() {
+            return hit;
+        }
         self.cast_moving(world, origin, dir, time, best, hit)
     }
 
