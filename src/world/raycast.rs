@@ -108,25 +108,7 @@ impl Primitive {
                 let a = d.x * d.x + d.y * d.y;
                 let b = w.x * d.x + w.y * d.y;
                 let cc = w.x * w.x + w.y * w.y - radius * radius;
-                if a == 0.0 {
-                    return (cc <= 0.0 && t0 < t_max).then_some(t0);
-                }
-                let disc = b * b - a * cc;
-                if disc < 0.0 {
-                    return None;
-                }
-                let r = disc.sqrt();
-                // Roots (−b ∓ r)/a, the smaller one without cancellation.
-                let (e0, e1) = if b <= 0.0 {
-                    let q = -b + r;
-                    (cc / q, q / a)
-                } else {
-                    let q = -b - r;
-                    (q / a, cc / q)
-                };
-                let (e0, e1) = if e0 <= e1 { (e0, e1) } else { (e1, e0) };
-                let (t0, t1) = (t0.max(e0), t1.min(e1));
-                (t0 <= t1 && t0 < t_max).then_some(t0)
+                cylinder_side(a, b, cc, t0, t1, t_max)
             }
             Primitive::Mesh(ref m) => {
                 if m.shape.signed_distance(o - offset).distance <= 0.0 {
@@ -751,29 +733,40 @@ impl<'a> Prepared<'a> {
                 }
                 let a = d.x * d.x + d.y * d.y;
                 let b = w.x * d.x + w.y * d.y;
-                if a == 0.0 {
-                    return (cc <= 0.0 && t0 < t_max).then_some(t0);
-                }
-                let disc = b * b - a * cc;
-                if disc < 0.0 {
-                    return None;
-                }
-                let r = disc.sqrt();
-                let (e0, e1) = if b <= 0.0 {
-                    let q = -b + r;
-                    (cc / q, q / a)
-                } else {
-                    let q = -b - r;
-                    (q / a, cc / q)
-                };
-                let (e0, e1) = if e0 <= e1 { (e0, e1) } else { (e1, e0) };
-                let (t0, t1) = (t0.max(e0), t1.min(e1));
-                (t0 <= t1 && t0 < t_max).then_some(t0)
+                cylinder_side(a, b, cc, t0, t1, t_max)
             }
             Prepared::Mesh(m, o) => m.ray_cast(*o, d, t_max),
             Prepared::Triangle(tri) => tri.cast(d, t_max),
         }
     }
+}
+
+/// The entry (m) of a ray into an infinite vertical cylinder within the slab's `[t0, t1]` and
+/// before `t_max`: the roots of `a t² + 2 b t + cc = 0` (`a = d_x² + d_y²`, `b = w·d` and
+/// `cc = |w|² − r²` in the horizontal plane, w the origin from the axis), the smaller one
+/// without cancellation; a vertical ray (a = 0) enters where the slab does if it starts
+/// within the radius.
+#[inline(always)]
+fn cylinder_side(a: f64, b: f64, cc: f64, t0: f64, t1: f64, t_max: f64) -> Option<f64> {
+    if a == 0.0 {
+        return (cc <= 0.0 && t0 < t_max).then_some(t0);
+    }
+    let disc = b * b - a * cc;
+    if disc < 0.0 {
+        return None;
+    }
+    let r = disc.sqrt();
+    // Roots (−b ∓ r)/a, the smaller one without cancellation.
+    let (e0, e1) = if b <= 0.0 {
+        let q = -b + r;
+        (cc / q, q / a)
+    } else {
+        let q = -b - r;
+        (q / a, cc / q)
+    };
+    let (e0, e1) = if e0 <= e1 { (e0, e1) } else { (e1, e0) };
+    let (t0, t1) = (t0.max(e0), t1.min(e1));
+    (t0 <= t1 && t0 < t_max).then_some(t0)
 }
 
 /// The ray casts as they were before the 4-wide hierarchy and the faster primitive tests,
@@ -848,6 +841,39 @@ pub(crate) mod reference {
         (rays, hits, ties, ties_beyond)
     }
 
+    /// A depth camera's rays (sensor frame, x forward): 64 × 48 through the pixel centres of
+    /// an 87° × 58° pinhole, row by row (the rays `perception::RayPattern::depth` makes; built
+    /// here, as `world` sits below `perception`).
+    pub(crate) fn camera_fan() -> Vec<Vec3> {
+        let (w, h) = (64, 48);
+        let fx = (w as f64 / 2.0) / (87f64.to_radians() / 2.0).tan();
+        let fy = (h as f64 / 2.0) / (58f64.to_radians() / 2.0).tan();
+        (0..h)
+            .flat_map(|j| {
+                (0..w).map(move |i| {
+                    let u = i as f64 + 0.5 - w as f64 / 2.0;
+                    let v = j as f64 + 0.5 - h as f64 / 2.0;
+                    Vec3::new(1.0, -u / fx, -v / fy).normalize()
+                })
+            })
+            .collect()
+    }
+
+    /// A spinning LiDAR's rays (sensor frame): 16 beams from −15° to 15° × 360 columns
+    /// around, beam by beam.
+    pub(crate) fn lidar_fan() -> Vec<Vec3> {
+        let da = std::f64::consts::TAU / 360.0;
+        (0..16)
+            .flat_map(|k| {
+                let e = (-15.0 + 2.0 * k as f64).to_radians();
+                (0..360).map(move |c| {
+                    let a = -std::f64::consts::PI + (c as f64 + 0.5) * da;
+                    Vec3::new(e.cos() * a.cos(), e.cos() * a.sin(), e.sin())
+                })
+            })
+            .collect()
+    }
+
     /// Casts seeded bundles per world (with and without the ground) with
     /// [`RayScene::cast_bundle`] and asserts each hit equals [`RayScene::cast`]'s of the ray
     /// alone: the range to the bit, the obstacle too but on an exact tie of ranges. Bundles
@@ -860,11 +886,10 @@ pub(crate) mod reference {
         bundles: usize,
     ) -> (usize, usize, usize, usize) {
         use crate::math::{quat_from_rpy, Mat3};
-        use crate::perception::{DepthConfig, LidarConfig, RayPattern};
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let camera = RayPattern::depth(&DepthConfig::default()).dirs;
-        let lidar = RayPattern::lidar(&LidarConfig::default()).dirs;
+        let camera = camera_fan();
+        let lidar = lidar_fan();
         let (mut rays, mut hits, mut ties, mut ties_beyond) = (0, 0, 0, 0);
         for world in worlds {
             let (lo, hi) = world.obstacles.iter().fold(
@@ -1338,7 +1363,7 @@ mod tests {
             Obstacle::new("wall", vec![wall], true, Motion::Static),
         ]);
         let scene = RayScene::new(&world);
-        let camera = crate::perception::RayPattern::depth(&Default::default()).dirs;
+        let camera = super::reference::camera_fan();
         let mut hits = 0;
         for (k, o) in [Vec3::new(0.5, 0.3, 1.4), Vec3::new(1.6, -0.2, 1.6)]
             .into_iter()
