@@ -111,25 +111,35 @@ const CANDIDATE_SLACK: f64 = 0.05;
 /// Direction bins of [`LocalMap::prepare`]: a cube map, 3 × 3 cells per face.
 pub const BINS: usize = 54;
 
-/// The bin of direction `w` (any length > 0).
-fn bin(w: Vec3) -> usize {
+/// The cube-map face of `w` (the axis of the largest magnitude, ties to the earlier axis,
+/// and its sign), the other two components in order, and that magnitude.
+#[inline]
+fn face(w: Vec3) -> (usize, f64, f64, f64) {
     let a = w.abs();
-    let (face, u, v, m) = if a.x >= a.y && a.x >= a.z {
+    if a.x >= a.y && a.x >= a.z {
         (if w.x > 0.0 { 0 } else { 1 }, w.y, w.z, a.x)
     } else if a.y >= a.z {
         (if w.y > 0.0 { 2 } else { 3 }, w.x, w.z, a.y)
     } else {
         (if w.z > 0.0 { 4 } else { 5 }, w.x, w.y, a.z)
-    };
+    }
+}
+
+/// The cell of component `x` on a face of magnitude `m` > 0: ⌊(x/m + 1)·1.5⌋ in 0..=2 (below
+/// 0 and NaN: 0), by comparisons.
+#[inline]
+fn cell(x: f64, m: f64) -> usize {
+    let t = (x / m + 1.0) * 1.5;
+    usize::from(t >= 1.0) + usize::from(t >= 2.0)
+}
+
+/// The bin of direction `w` (any length > 0).
+fn bin(w: Vec3) -> usize {
+    let (face, u, v, m) = face(w);
     if m <= 0.0 {
         return 0;
     }
-    // ⌊(x/m + 1)·1.5⌋ in 0..=2 (below 0 and NaN: 0), by comparisons.
-    let cell = |x: f64| {
-        let t = (x / m + 1.0) * 1.5;
-        usize::from(t >= 1.0) + usize::from(t >= 2.0)
-    };
-    face * 9 + cell(u) * 3 + cell(v)
+    face * 9 + cell(u, m) * 3 + cell(v, m)
 }
 
 /// The bin of every vector within `s` (m) of `c`, when they all share one: the bin of `c` if
@@ -146,22 +156,11 @@ fn sure_bin(c: Vec3, s: f64) -> Option<usize> {
         0.948_683_298_050_513_8,
         std::f64::consts::FRAC_1_SQRT_2,
     ];
-    let a = c.abs();
-    let (face, u, v, m) = if a.x >= a.y && a.x >= a.z {
-        (if c.x > 0.0 { 0 } else { 1 }, c.y, c.z, a.x)
-    } else if a.y >= a.z {
-        (if c.y > 0.0 { 2 } else { 3 }, c.x, c.z, a.y)
-    } else {
-        (if c.z > 0.0 { 4 } else { 5 }, c.x, c.y, a.z)
-    };
+    let (face, u, v, m) = face(c);
     if m <= 0.0 {
         return None;
     }
-    let cell = |x: f64| {
-        let t = (x / m + 1.0) * 1.5;
-        usize::from(t >= 1.0) + usize::from(t >= 2.0)
-    };
-    let (cu, cv) = (cell(u), cell(v));
+    let (cu, cv) = (cell(u, m), cell(v, m));
     let room = |x: f64, k: usize| ((x - K[k] * m) * N[k]).min((K[k + 1] * m - x) * N[k + 1]);
     if room(u, cu).min(room(v, cv)) > s + 1e-9 {
         Some(face * 9 + cu * 3 + cv)
@@ -199,11 +198,8 @@ fn bins_within(c: Vec3, s: f64) -> u64 {
             return (0, 2);
         }
         let (rl, rh) = ((ul / ml).min(ul / mh), (uh / ml).max(uh / mh));
-        let cell = |x: f64| {
-            let t = (x + 1.0) * 1.5;
-            usize::from(t >= 1.0) + usize::from(t >= 2.0)
-        };
-        (cell(rl - 1e-9), cell(rh + 1e-9))
+        // `cell` is non-decreasing in the ratio.
+        (cell(rl - 1e-9, 1.0), cell(rh + 1e-9, 1.0))
     };
     let mut mask = 0u64;
     for axis in 0..3 {
