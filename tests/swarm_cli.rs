@@ -11,6 +11,28 @@ fn quadnav(args: &[&str]) -> std::process::Output {
         .expect("the binary runs")
 }
 
+/// `quadnav swarm campaign` of `vrf+cbf` over `count` swaps of `n` vehicles into `out`, with
+/// `extra` arguments.
+fn swap_campaign(n: usize, count: usize, out: &str, extra: &[&str]) -> std::process::Output {
+    let (n, count) = (format!("swap.n={n}"), count.to_string());
+    let mut a = vec![
+        "swarm",
+        "campaign",
+        "--family",
+        "swap",
+        "--param",
+        &n,
+        "--count",
+        &count,
+        "--controllers",
+        "vrf+cbf",
+        "--out",
+        out,
+    ];
+    a.extend_from_slice(extra);
+    quadnav(&a)
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("quadnav-swarm-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -79,20 +101,7 @@ fn generate_run_and_campaign_write_what_they_say() {
     );
     // AND a campaign writes its table and statistics
     let c = dir.join("camp");
-    let k = quadnav(&[
-        "swarm",
-        "campaign",
-        "--family",
-        "swap",
-        "--param",
-        "swap.n=3",
-        "--count",
-        "3",
-        "--controllers",
-        "vrf+cbf",
-        "--out",
-        c.to_str().unwrap(),
-    ]);
+    let k = swap_campaign(3, 3, c.to_str().unwrap(), &[]);
     assert!(k.status.success(), "{}", String::from_utf8_lossy(&k.stderr));
     let rows = std::fs::read_to_string(c.join("fleets.csv")).unwrap();
     assert_eq!(rows.lines().count(), 4);
@@ -111,24 +120,12 @@ fn generate_run_and_campaign_write_what_they_say() {
 fn a_campaign_takes_scene_overrides_and_names_a_bad_one() {
     let dir = tmp("set");
     // GIVEN a small swap campaign with a fleet field set for every scene, on chosen scenes
-    let k = quadnav(&[
-        "swarm",
-        "campaign",
-        "--family",
-        "swap",
-        "--param",
-        "swap.n=3",
-        "--count",
-        "4",
-        "--scenes",
-        "1,3",
-        "--controllers",
-        "vrf+cbf",
-        "--set",
-        "fleet.responsibility=1",
-        "--out",
+    let k = swap_campaign(
+        3,
+        4,
         dir.to_str().unwrap(),
-    ]);
+        &["--scenes", "1,3", "--set", "fleet.responsibility=1"],
+    );
     assert!(k.status.success(), "{}", String::from_utf8_lossy(&k.stderr));
     // THEN it flies those scenes and records the override with the statistics
     let rows = std::fs::read_to_string(dir.join("fleets.csv")).unwrap();
@@ -144,22 +141,7 @@ fn a_campaign_takes_scene_overrides_and_names_a_bad_one() {
     assert_eq!(stats["controllers"][0]["scenes"], 2);
     // AND the override changes the flights: the same scenes with the default share differ
     let base = tmp("set-base");
-    let b = quadnav(&[
-        "swarm",
-        "campaign",
-        "--family",
-        "swap",
-        "--param",
-        "swap.n=3",
-        "--count",
-        "4",
-        "--scenes",
-        "1,3",
-        "--controllers",
-        "vrf+cbf",
-        "--out",
-        base.to_str().unwrap(),
-    ]);
+    let b = swap_campaign(3, 4, base.to_str().unwrap(), &["--scenes", "1,3"]);
     assert!(b.status.success());
     assert_ne!(
         std::fs::read_to_string(base.join("fleets.csv")).unwrap(),
@@ -180,22 +162,7 @@ fn a_campaign_takes_scene_overrides_and_names_a_bad_one() {
         (vec!["--scenes", "4"], vec!["--scenes 4", "--count 4"]),
     ] {
         let out = tmp("set-bad");
-        let mut a = vec![
-            "swarm",
-            "campaign",
-            "--family",
-            "swap",
-            "--param",
-            "swap.n=3",
-            "--count",
-            "4",
-            "--controllers",
-            "vrf+cbf",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        a.extend(args.iter().copied());
-        let e = quadnav(&a);
+        let e = swap_campaign(3, 4, out.to_str().unwrap(), &args);
         let text = String::from_utf8_lossy(&e.stderr);
         assert!(!e.status.success(), "{args:?}");
         for w in want {
@@ -220,23 +187,7 @@ fn a_users_files_in_a_swarm_results_folder_are_never_replaced() {
     let (run, camp) = (dir.join("run"), dir.join("camp"));
     let (r, c) = (run.to_str().unwrap(), camp.to_str().unwrap());
     let fly_run = || quadnav(&["swarm", "run", s, "--out", r, "--report", "--overwrite"]);
-    let fly_camp = || {
-        quadnav(&[
-            "swarm",
-            "campaign",
-            "--family",
-            "swap",
-            "--param",
-            "swap.n=4",
-            "--count",
-            "2",
-            "--controllers",
-            "vrf+cbf",
-            "--out",
-            c,
-            "--overwrite",
-        ])
-    };
+    let fly_camp = || swap_campaign(4, 2, c, &["--overwrite"]);
     // GIVEN a run's and a campaign's results folders, which the same runs replace
     for _ in 0..2 {
         assert!(fly_run().status.success());
@@ -281,20 +232,7 @@ fn a_users_files_in_a_swarm_results_folder_are_never_replaced() {
     let fresh = dir.join("fresh");
     std::fs::create_dir_all(&fresh).unwrap();
     std::fs::write(fresh.join("fleets.csv"), "the user's").unwrap();
-    let out = quadnav(&[
-        "swarm",
-        "campaign",
-        "--family",
-        "swap",
-        "--param",
-        "swap.n=4",
-        "--count",
-        "1",
-        "--controllers",
-        "vrf+cbf",
-        "--out",
-        fresh.to_str().unwrap(),
-    ]);
+    let out = swap_campaign(4, 1, fresh.to_str().unwrap(), &[]);
     assert!(!out.status.success());
     assert_eq!(
         std::fs::read_to_string(fresh.join("fleets.csv")).unwrap(),
