@@ -764,3 +764,12 @@ fn a_huge_or_tiny_value_is_quoted_in_exponent_form_not_in_hundreds_of_digits() {
         assert!(e.len() < 300, "{e}");
     }
 }
+
+#[test]
+fn regression_a_flight_diverged_to_a_non_finite_state_reports_a_finite_goal_distance() {
+    // GIVEN the random scene proptest found (its se3 flight diverges: the state turns
+    // non-finite 0.35 s in) THEN every figure is finite: the goal distance is taken from where
+    // the flight was last finite, not from the NaN state
+    let fate = fate_of_random_scene(18_104_975_280_342_588_656);
+    assert!(fate.is_ok(), "{}", fate.unwrap_err());
+}

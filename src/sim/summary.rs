@@ -85,7 +85,8 @@ pub struct Summary {
     pub reached_goal: bool,
     /// First time (s) the vehicle came within the goal tolerance of the goal, if it did.
     pub time_to_goal_s: Option<f64>,
-    /// Distance from the goal at the end (m).
+    /// Distance from the goal at the end (m); for a flight that diverged to a non-finite
+    /// state, from its last finite position.
     pub final_goal_distance_m: f64,
     /// D_s of eq. (5.14) (m).
     pub d_s_m: f64,
@@ -290,6 +291,8 @@ pub(super) struct Accumulator {
     sq_err: f64,
     samples: usize,
     last_t: f64,
+    /// The last finite position recorded (m): where a diverged flight ended.
+    last_position: Option<Vec3>,
     /// Last time (s) the filter changed the command.
     last_filter_active: Option<f64>,
     /// Workspace bounds and how far outside them (m) counts as leaving.
@@ -359,12 +362,16 @@ impl Accumulator {
             sq_err: 0.0,
             samples: 0,
             last_t: 0.0,
+            last_position: None,
             last_filter_active: None,
             workspace: m.bounds.map(|b| (b, m.sim.workspace_tolerance_m)),
         }
     }
 
     pub(super) fn record(&mut self, row: &LogRow, nearest: Option<usize>, airborne: bool, dt: f64) {
+        if row.position.is_finite() {
+            self.last_position = Some(row.position);
+        }
         let s = &mut self.s;
         let contact = is_contact(row.eta_min);
         if contact {
@@ -498,7 +505,13 @@ impl Accumulator {
         let s = &mut self.s;
         s.replans = replans;
         s.rms_tracking_error_m = (self.sq_err / self.samples.max(1) as f64).sqrt();
-        s.final_goal_distance_m = (state.position - goal).length();
+        // A flight that diverged to a non-finite state ended where it was last finite.
+        let end = if state.position.is_finite() {
+            Some(state.position)
+        } else {
+            self.last_position
+        };
+        s.final_goal_distance_m = end.map_or(f64::INFINITY, |p| (p - goal).length());
         s.flight_time_s = self.last_t;
         s.reached_goal = !s.diverged && s.final_goal_distance_m <= self.goal_tol;
         // Held back by the filter, slowly, without contact: the route was blocked.
